@@ -1,0 +1,51 @@
+# haze: build of libhaze, the haze CLI, tests and benches.
+cmake_minimum_required(VERSION 3.18)
+project(haze VERSION 0.1.0 LANGUAGES C)
+
+set(CMAKE_C_STANDARD 11)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_C_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+option(HAZE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(HAZE_WERROR "Treat warnings as errors" OFF)
+
+add_compile_options(-Wall -Wextra -Wpedantic)
+if(HAZE_WERROR)
+  add_compile_options(-Werror)
+endif()
+if(HAZE_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(PkgConfig REQUIRED)
+find_package(Threads REQUIRED)
+pkg_check_modules(JANSSON REQUIRED IMPORTED_TARGET jansson)
+# Only the OpenEXR core C library is used; its headers live in the OpenEXR include folder.
+find_path(OPENEXR_CORE_INCLUDE openexr.h PATH_SUFFIXES OpenEXR REQUIRED)
+find_library(OPENEXR_CORE_LIB NAMES OpenEXRCore OpenEXRCore-3_1 REQUIRED)
+find_path(STB_INCLUDE stb_image_write.h PATH_SUFFIXES stb REQUIRED)
+find_library(STB_LIB NAMES stb REQUIRED)
+find_library(MATH_LIB m)
+
+file(GLOB HAZE_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.c)
+add_library(haze STATIC ${HAZE_SOURCES})
+target_include_directories(haze PUBLIC ${CMAKE_SOURCE_DIR}/include ${CMAKE_SOURCE_DIR}/src
+                           PRIVATE ${OPENEXR_CORE_INCLUDE} ${STB_INCLUDE})
+target_link_libraries(haze PUBLIC PkgConfig::JANSSON ${OPENEXR_CORE_LIB} ${STB_LIB} Threads::Threads ${MATH_LIB})
+target_compile_definitions(haze PRIVATE _POSIX_C_SOURCE=200809L)
+set_target_properties(haze PROPERTIES OUTPUT_NAME haze)
+
+add_executable(haze_cli ${CMAKE_SOURCE_DIR}/tools/haze.c)
+target_link_libraries(haze_cli PRIVATE haze)
+target_compile_definitions(haze_cli PRIVATE _POSIX_C_SOURCE=200809L)
+set_target_properties(haze_cli PROPERTIES OUTPUT_NAME haze RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+
+enable_testing()
+add_subdirectory(tests)
+if(EXISTS ${CMAKE_SOURCE_DIR}/bench/CMakeLists.txt)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,61 @@
+/* accel: an aggregate of volumes and the walk over it that yields majorant segments.
+   The trackers (track.h) consume segments and never see which structure made them, so the
+   octree, the grid baseline and the global majorant are interchangeable. */
+#ifndef HZ_ACCEL_H
+#define HZ_ACCEL_H
+
+#include <stdint.h>
+#include "scene.h"
+
+/* One piece of a ray on which the summed extinction of the class lies in [min, maj]. */
+typedef struct seg {
+    float t0, t1;          /* ray parameter range, t0 < t1 */
+    float maj, min;        /* majorant and minorant of summed extinction (1/unit) */
+    const uint32_t *vols;  /* volumes that can be non-zero here (scene volume indices) */
+    uint32_t nvols;
+} seg;
+
+#include "octree.h"
+#include "grid.h"
+
+struct aggregate {
+    int index;
+    const char *name;          /* points into scene aggregate_names */
+    int nvolumes;
+    uint32_t *volumes;         /* scene volume indices of the members (owned) */
+    box3 bounds;               /* world, union of member bounds over the shutter */
+    int accel;                 /* ACCEL_* */
+    float global_max[RAY_CLASSES]; /* accel none: sum of member maxima per class */
+    oct_tree oct;              /* accel octree */
+    grid_accel grid;           /* accel grid */
+    double build_seconds;
+};
+
+typedef struct walker {
+    int kind;                  /* ACCEL_* of the aggregate */
+    const aggregate *agg;
+    int cls;                   /* ray class */
+    int include_empty;         /* yield maj = 0 pieces too (tests of tiling) */
+    union {
+        oct_walk oct;
+        grid_walk grid;
+        struct { float t0, t1; int done; } none;
+    } u;
+} walker;
+
+/* Starts a walk of r over [tmin, tmax]. */
+void walk_begin(walker *w, const aggregate *a, const ray3 *r, float tmin, float tmax, int cls);
+/* Next segment in increasing t; returns 0 when the walk is over. */
+int walk_next(walker *w, seg *s);
+
+/* Builds every aggregate of the scene with its accel (threads: 0 = all cores). */
+hz_status accel_build_all(hz_scene *s, int threads, hz_error *err);
+void accel_free(aggregate *a);
+
+/* Adds the accel's facts ("octree": {...} or "grid": {...}) to a haze-info JSON object. */
+struct json_t;
+void accel_info_json(const aggregate *a, struct json_t *obj);
+/* Appends the text form (with a depth histogram) to buf; returns the characters written. */
+size_t accel_info_text(const aggregate *a, char *buf, size_t cap);
+
+#endif

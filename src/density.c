@@ -1,0 +1,279 @@
+/* density: the constant, sphere, dense-grid and procedural-noise fields, with conservative
+   range queries (dense grids through a min/max pyramid, noise through a Lipschitz bound). */
+#include <stdlib.h>
+#include <string.h>
+#include "density.h"
+#include "scene.h"
+
+/* ---------------------------------------------------------------- noise */
+
+static float lattice(int ix, int iy, int iz, uint32_t seed) {
+    uint32_t h = (uint32_t)ix * 0x8da6b343u ^ (uint32_t)iy * 0xd8163841u ^ (uint32_t)iz * 0xcb1ab31fu ^
+                 seed * 0x9e3779b9u;
+    h ^= h >> 16;
+    h *= 0x7feb352du;
+    h ^= h >> 15;
+    h *= 0x846ca68bu;
+    h ^= h >> 16;
+    return (float)(h >> 8) * (2.0f / 16777215.0f) - 1.0f; /* [-1, 1] */
+}
+
+/* quintic fade; its derivative peaks at 15/8, which the Lipschitz bound below uses */
+static inline float fade(float t) { return t * t * t * (t * (t * 6 - 15) + 10); }
+#define FADE_SLOPE 1.875f
+
+static float value_noise(vec3 p, uint32_t seed) {
+    float fx = floorf(p.x), fy = floorf(p.y), fz = floorf(p.z);
+    int ix = (int)fx, iy = (int)fy, iz = (int)fz;
+    float u = fade(p.x - fx), v = fade(p.y - fy), w = fade(p.z - fz);
+    float c000 = lattice(ix, iy, iz, seed), c100 = lattice(ix + 1, iy, iz, seed);
+    float c010 = lattice(ix, iy + 1, iz, seed), c110 = lattice(ix + 1, iy + 1, iz, seed);
+    float c001 = lattice(ix, iy, iz + 1, seed), c101 = lattice(ix + 1, iy, iz + 1, seed);
+    float c011 = lattice(ix, iy + 1, iz + 1, seed), c111 = lattice(ix + 1, iy + 1, iz + 1, seed);
+    float x00 = c000 + (c100 - c000) * u, x10 = c010 + (c110 - c010) * u;
+    float x01 = c001 + (c101 - c001) * u, x11 = c011 + (c111 - c011) * u;
+    float y0 = x00 + (x10 - x00) * v, y1 = x01 + (x11 - x01) * v;
+    return y0 + (y1 - y0) * w;
+}
+
+float dens_fbm(const dens_field *f, vec3 p) {
+    float sum = 0, amp = 1, norm = 0, freq = f->frequency;
+    for (int o = 0; o < f->octaves; ++o) {
+        /* each octave gets its own offset so the lattices do not line up at the origin */
+        vec3 q = v3(p.x * freq + 17.3f * (float)o, p.y * freq - 9.1f * (float)o, p.z * freq + 4.7f * (float)o);
+        sum += amp * value_noise(q, f->seed + (uint32_t)o * 1013u);
+        norm += amp;
+        amp *= 0.5f;
+        freq *= 2.0f;
+    }
+    return sum / norm;
+}
+
+/* Shape term: 1 at the centre of the bounds, 0 on the inscribed ellipsoid. */
+static inline float noise_shape(const dens_field *f, vec3 p) {
+    vec3 c = box_center(f->bounds), h = v3_scale(box_size(f->bounds), 0.5f);
+    vec3 q = v3((p.x - c.x) / h.x, (p.y - c.y) / h.y, (p.z - c.z) / h.z);
+    return 1.0f - v3_dot(q, q);
+}
+
+static inline float noise_density(const dens_field *f, float shape, float fbm) {
+    float v = f->sharpness * (shape + 0.5f * fbm - (1.0f - f->coverage));
+    return v <= 0 ? 0 : (v >= 1 ? 1 : v);
+}
+
+/* ---------------------------------------------------------------- dense grids */
+
+static inline float cell(const dens_field *f, int i, int j, int k) {
+    if (i < 0 || j < 0 || k < 0 || i >= f->res[0] || j >= f->res[1] || k >= f->res[2]) return 0.0f;
+    return f->values[((size_t)k * f->res[1] + j) * f->res[0] + i];
+}
+
+static float dense_eval(const dens_field *f, vec3 p) {
+    vec3 sz = box_size(f->bounds);
+    float u = (p.x - f->bounds.lo.x) / sz.x * (float)f->res[0] - 0.5f;
+    float v = (p.y - f->bounds.lo.y) / sz.y * (float)f->res[1] - 0.5f;
+    float w = (p.z - f->bounds.lo.z) / sz.z * (float)f->res[2] - 0.5f;
+    float fu = floorf(u), fv = floorf(v), fw = floorf(w);
+    int i = (int)fu, j = (int)fv, k = (int)fw;
+    float a = u - fu, b = v - fv, c = w - fw;
+    float x00 = cell(f, i, j, k) + (cell(f, i + 1, j, k) - cell(f, i, j, k)) * a;
+    float x10 = cell(f, i, j + 1, k) + (cell(f, i + 1, j + 1, k) - cell(f, i, j + 1, k)) * a;
+    float x01 = cell(f, i, j, k + 1) + (cell(f, i + 1, j, k + 1) - cell(f, i, j, k + 1)) * a;
+    float x11 = cell(f, i, j + 1, k + 1) + (cell(f, i + 1, j + 1, k + 1) - cell(f, i, j + 1, k + 1)) * a;
+    float y0 = x00 + (x10 - x00) * b, y1 = x01 + (x11 - x01) * b;
+    float r = y0 + (y1 - y0) * c;
+    return r > 0 ? r : 0; /* values are non-negative; guard against rounding below 0 */
+}
+
+static hz_status build_pyramid(dens_field *f, hz_error *err) {
+    dens_pyramid *p = &f->pyr;
+    memset(p, 0, sizeof *p);
+    /* level 0 reads the values themselves */
+    for (int a = 0; a < 3; ++a) p->res[0][a] = f->res[a];
+    p->levels = 1;
+    while (p->levels < 24 && (p->res[p->levels - 1][0] > 1 || p->res[p->levels - 1][1] > 1 ||
+                              p->res[p->levels - 1][2] > 1)) {
+        int l = p->levels;
+        for (int a = 0; a < 3; ++a) p->res[l][a] = (p->res[l - 1][a] + 1) / 2;
+        size_t n = (size_t)p->res[l][0] * p->res[l][1] * p->res[l][2];
+        p->mn[l] = malloc(n * sizeof(float));
+        p->mx[l] = malloc(n * sizeof(float));
+        if (!p->mn[l] || !p->mx[l]) {
+            hz_errorf(err, HZ_ERR_NOMEM, "out of memory building the min/max pyramid of a %dx%dx%d grid",
+                      f->res[0], f->res[1], f->res[2]);
+            free(p->mn[l]);
+            free(p->mx[l]);
+            p->mn[l] = p->mx[l] = NULL;
+            return HZ_ERR_NOMEM;
+        }
+        const int *pr = p->res[l - 1];
+        for (int k = 0; k < p->res[l][2]; ++k)
+            for (int j = 0; j < p->res[l][1]; ++j)
+                for (int i = 0; i < p->res[l][0]; ++i) {
+                    float mn = FLT_MAX, mx = -FLT_MAX;
+                    for (int dk = 0; dk < 2; ++dk)
+                        for (int dj = 0; dj < 2; ++dj)
+                            for (int di = 0; di < 2; ++di) {
+                                int ci = 2 * i + di, cj = 2 * j + dj, ck = 2 * k + dk;
+                                if (ci >= pr[0] || cj >= pr[1] || ck >= pr[2]) continue;
+                                size_t idx = ((size_t)ck * pr[1] + cj) * pr[0] + ci;
+                                float lo = l == 1 ? f->values[idx] : p->mn[l - 1][idx];
+                                float hi = l == 1 ? f->values[idx] : p->mx[l - 1][idx];
+                                mn = fminf(mn, lo);
+                                mx = fmaxf(mx, hi);
+                            }
+                    size_t o = ((size_t)k * p->res[l][1] + j) * p->res[l][0] + i;
+                    p->mn[l][o] = mn;
+                    p->mx[l][o] = mx;
+                }
+        ++p->levels;
+    }
+    return HZ_OK;
+}
+
+/* min/max of cells [i0, i1] (inclusive, clamped to the grid) through the pyramid */
+static void cells_range(const dens_field *f, const int i0[3], const int i1[3], float *lo, float *hi) {
+    const dens_pyramid *p = &f->pyr;
+    int l = 0;
+    while (l + 1 < p->levels && ((i1[0] >> l) - (i0[0] >> l) > 1 || (i1[1] >> l) - (i0[1] >> l) > 1 ||
+                                 (i1[2] >> l) - (i0[2] >> l) > 1))
+        ++l;
+    float mn = FLT_MAX, mx = -FLT_MAX;
+    const int *r = p->res[l];
+    for (int k = i0[2] >> l; k <= (i1[2] >> l); ++k)
+        for (int j = i0[1] >> l; j <= (i1[1] >> l); ++j)
+            for (int i = i0[0] >> l; i <= (i1[0] >> l); ++i) {
+                size_t idx = ((size_t)k * r[1] + j) * r[0] + i;
+                float a = l == 0 ? f->values[idx] : p->mn[l][idx];
+                float b = l == 0 ? f->values[idx] : p->mx[l][idx];
+                mn = fminf(mn, a);
+                mx = fmaxf(mx, b);
+            }
+    *lo = mn;
+    *hi = mx;
+}
+
+static void dense_range(const dens_field *f, box3 b, float *lo, float *hi) {
+    vec3 sz = box_size(f->bounds);
+    int i0[3], i1[3], outside = 0;
+    float blo[3] = {b.lo.x, b.lo.y, b.lo.z}, bhi[3] = {b.hi.x, b.hi.y, b.hi.z};
+    float glo[3] = {f->bounds.lo.x, f->bounds.lo.y, f->bounds.lo.z}, gs[3] = {sz.x, sz.y, sz.z};
+    for (int a = 0; a < 3; ++a) {
+        /* cells whose centres lie within one cell of the box take part in its interpolation */
+        double u0 = ((double)blo[a] - glo[a]) / gs[a] * f->res[a] - 0.5;
+        double u1 = ((double)bhi[a] - glo[a]) / gs[a] * f->res[a] - 0.5;
+        long a0 = (long)floor(u0), a1 = (long)floor(u1) + 1;
+        if (a0 < 0) { a0 = 0; outside = 1; }
+        if (a1 > f->res[a] - 1) { a1 = f->res[a] - 1; outside = 1; }
+        if (a0 > a1) { *lo = *hi = 0; return; }
+        i0[a] = (int)a0;
+        i1[a] = (int)a1;
+    }
+    cells_range(f, i0, i1, lo, hi);
+    if (outside) *lo = 0; /* cells beyond the grid read 0 */
+}
+
+/* ---------------------------------------------------------------- dispatch */
+
+float dens_eval(const dens_field *f, vec3 p) {
+    switch (f->type) {
+    case DENS_CONSTANT: return box_inside(f->bounds, p) ? f->value : 0.0f;
+    case DENS_SPHERE: {
+        float r = v3_len(p);
+        if (f->falloff <= 0) return r <= f->radius ? f->value : 0.0f;
+        float s = (f->radius - r) / f->falloff;
+        return f->value * (s <= 0 ? 0 : (s >= 1 ? 1 : s));
+    }
+    case DENS_DENSE: return box_inside(f->bounds, p) ? dense_eval(f, p) : 0.0f;
+    case DENS_NOISE:
+        if (!box_inside(f->bounds, p)) return 0.0f;
+        return noise_density(f, noise_shape(f, p), dens_fbm(f, p));
+    default: return 0.0f;
+    }
+}
+
+static float sphere_at(const dens_field *f, float r) {
+    if (f->falloff <= 0) return r <= f->radius ? f->value : 0.0f;
+    float s = (f->radius - r) / f->falloff;
+    return f->value * (s <= 0 ? 0 : (s >= 1 ? 1 : s));
+}
+
+void dens_range(const dens_field *f, box3 b, float *lo, float *hi) {
+    box3 in = box_intersect(b, f->bounds);
+    if (box_is_empty(in)) { *lo = *hi = 0; return; }
+    int covered = box_contains(f->bounds, b);
+    switch (f->type) {
+    case DENS_CONSTANT:
+        *hi = f->value;
+        *lo = covered ? f->value : 0.0f;
+        return;
+    case DENS_SPHERE: {
+        /* density falls with the distance r to the origin: nearest point gives the max */
+        vec3 near = v3_max(in.lo, v3_min(v3s(0), in.hi));
+        vec3 far = v3(fmaxf(fabsf(b.lo.x), fabsf(b.hi.x)), fmaxf(fabsf(b.lo.y), fabsf(b.hi.y)),
+                      fmaxf(fabsf(b.lo.z), fabsf(b.hi.z)));
+        float rn = v3_len(near), rf = v3_len(far);
+        *hi = sphere_at(f, rn * (1 - 1e-6f));
+        *lo = sphere_at(f, rf * (1 + 1e-6f) + 1e-30f);
+        return;
+    }
+    case DENS_DENSE:
+        dense_range(f, in, lo, hi);
+        if (!covered) *lo = 0;
+        return;
+    case DENS_NOISE: {
+        /* exact range of the shape term over the box, plus |fbm(p) - fbm(c)| <= L·|p - c| */
+        vec3 c = box_center(f->bounds), h = v3_scale(box_size(f->bounds), 0.5f);
+        float smin = 0, smax = 0;
+        float bl[3] = {in.lo.x, in.lo.y, in.lo.z}, bh[3] = {in.hi.x, in.hi.y, in.hi.z};
+        float cc[3] = {c.x, c.y, c.z}, hh[3] = {h.x, h.y, h.z};
+        for (int a = 0; a < 3; ++a) {
+            float q0 = (bl[a] - cc[a]) / hh[a], q1 = (bh[a] - cc[a]) / hh[a];
+            float nearq = q0 > 0 ? q0 : (q1 < 0 ? q1 : 0);
+            smin += nearq * nearq;
+            smax += fmaxf(q0 * q0, q1 * q1);
+        }
+        float shape_hi = 1 - smin, shape_lo = 1 - smax;
+        float r = f->lipschitz * 0.5f * box_diag(in);
+        float nlo = -1, nhi = 1;
+        if (r < 2) {
+            float fc = dens_fbm(f, box_center(in));
+            nlo = fmaxf(-1, fc - r);
+            nhi = fminf(1, fc + r);
+        }
+        const float eps = 1e-4f; /* float rounding of the evaluations */
+        *hi = noise_density(f, shape_hi + eps, nhi + eps);
+        *lo = covered ? noise_density(f, shape_lo - eps, nlo - eps) : 0.0f;
+        return;
+    }
+    default: *lo = 0; *hi = 0; return;
+    }
+}
+
+hz_status dens_prepare(dens_field *f, hz_error *err) {
+    if (f->type == DENS_DENSE) return build_pyramid(f, err);
+    if (f->type == DENS_NOISE) {
+        /* per-axis slope of one octave <= 2·FADE_SLOPE per lattice unit */
+        float l = 0, amp = 1, norm = 0, freq = f->frequency;
+        for (int o = 0; o < f->octaves; ++o) {
+            l += amp * freq;
+            norm += amp;
+            amp *= 0.5f;
+            freq *= 2.0f;
+        }
+        f->lipschitz = 2.0f * FADE_SLOPE * sqrtf(3.0f) * l / norm * 1.001f;
+    }
+    return HZ_OK;
+}
+
+void dens_free(dens_field *f) {
+    free(f->values);
+    f->values = NULL;
+    for (int l = 1; l < 24; ++l) {
+        free(f->pyr.mn[l]);
+        free(f->pyr.mx[l]);
+        f->pyr.mn[l] = f->pyr.mx[l] = NULL;
+    }
+    free(f->file);
+    f->file = NULL;
+}

@@ -1,0 +1,38 @@
+/* error: status names and the formatted one-line error messages of the library. */
+#include <stdarg.h>
+#include <stdio.h>
+#include "scene.h"
+
+const char *hz_status_name(hz_status s) {
+    switch (s) {
+    case HZ_OK: return "ok";
+    case HZ_ERR_PARSE: return "parse error";
+    case HZ_ERR_INVALID: return "invalid scene";
+    case HZ_ERR_IO: return "i/o error";
+    case HZ_ERR_NOMEM: return "out of memory";
+    case HZ_ERR_UNSUPPORTED: return "not supported yet";
+    case HZ_ERR_INTERNAL: return "internal error";
+    }
+    return "unknown status";
+}
+
+void hz_errorf(hz_error *err, hz_status code, const char *fmt, ...) {
+    if (!err) return;
+    err->code = code;
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(err->message, sizeof err->message, fmt, ap);
+    va_end(ap);
+    /* one line: a newline inside a message would break the contract */
+    for (char *p = err->message; *p; ++p)
+        if (*p == '\n' || *p == '\r') *p = ' ';
+}
+
+void scene_warn(hz_scene *s, const char *fmt, ...) {
+    if (s->nwarnings >= 8) return;
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(s->warnings[s->nwarnings], sizeof s->warnings[0], fmt, ap);
+    va_end(ap);
+    ++s->nwarnings;
+}

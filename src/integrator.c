@@ -1,0 +1,115 @@
+/* integrator: volumetric path tracing (delta-tracking free flight, next-event estimation
+   with MIS against phase sampling, Russian roulette, emission) and the alpha pass. */
+#include "integrator.h"
+#include "light.h"
+#include "sampling.h"
+
+/* Transmittance from p along wi up to dist, blocked by sphere lights in between. */
+static float shadow(const hz_scene *s, vec3 p, vec3 wi, float dist, int target, rng *g, integ_counters *c) {
+    ray3 sr = {p, wi, 0};
+    float th;
+    int hit = light_hit_sphere(s, &sr, 0.0f, dist, &th);
+    if (hit >= 0 && hit != target) return 0.0f;
+    ++c->shadow_rays;
+    return trk_transmittance(s, &s->aggregates[0], &sr, dist, RAY_SHADOW, g, &c->trk);
+}
+
+/* Next-event estimation at a scattering point: one light chosen uniformly. Returns the
+   phase-weighted, MIS-weighted radiance estimate (without the path throughput). */
+static vec3 direct_light(const hz_scene *s, vec3 p, vec3 wd, float g_hg, int nsamplable, rng *g,
+                         integ_counters *c) {
+    if (nsamplable == 0) return v3s(0);
+    int pick = (int)(rng_f(g) * (float)nsamplable);
+    if (pick >= nsamplable) pick = nsamplable - 1;
+    int li = -1;
+    for (int i = 0, k = 0; i < s->nlights; ++i)
+        if (light_samplable(&s->lights[i]) && k++ == pick) { li = i; break; }
+    const light *l = &s->lights[li];
+    float u1 = rng_f(g), u2 = rng_f(g);
+    light_sample ls;
+    if (!light_sample_at(l, p, u1, u2, &ls) || !(ls.pdf > 0)) return v3s(0);
+    float ph = smp_hg_pdf(g_hg, v3_dot(wd, ls.wi));
+    float T = shadow(s, p, ls.wi, ls.dist, l->type == LIGHT_SPHERE ? li : -1, g, c);
+    if (T == 0) return v3s(0);
+    float sel = 1.0f / (float)nsamplable;
+    float w = ls.delta ? 1.0f : smp_power_heuristic(ls.pdf * sel, ph);
+    return v3_scale(ls.li, ph * T * w / (ls.pdf * sel));
+}
+
+vec3 integ_radiance(const hz_scene *s, ray3 r, rng *g, integ_counters *c) {
+    const aggregate *agg = &s->aggregates[0];
+    int nsamplable = 0;
+    for (int i = 0; i < s->nlights; ++i) nsamplable += light_samplable(&s->lights[i]);
+    vec3 L = v3s(0), beta = v3s(1);
+    int cls = RAY_CAMERA, depth = 0;
+    float phase_pdf = 0; /* pdf of the last phase sample, for MIS at lights */
+    for (;;) {
+        float t_light = INFINITY, t_vol;
+        int light_hit = light_hit_sphere(s, &r, 0.0f, INFINITY, &t_light);
+        int vol;
+        if (trk_free_flight(s, agg, &r, t_light, cls, g, &c->trk, &t_vol, &vol)) {
+            const volume *v = &s->volumes[vol];
+            vec3 p = ray_at(&r, t_vol);
+            if (v->emit.type == EMIT_COLOR) /* collision estimator of σa·Le: weight σa/σt */
+                L = v3_add(L, v3_mul(beta, v3_mul(v3_sub(v3s(1), v->albedo), v->emit_radiance)));
+            if (depth >= s->render.max_depth) break;
+            beta = v3_mul(beta, v->albedo);
+            if (v3_is_zero(beta)) break;
+            L = v3_add(L, v3_mul(beta, direct_light(s, p, r.d, v->anisotropy, nsamplable, g, c)));
+            /* Russian roulette after a few bounces, on the throughput's largest channel */
+            if (depth >= 3) {
+                float q = fminf(0.95f, v3_maxc(beta));
+                if (rng_f(g) >= q) break;
+                beta = v3_scale(beta, 1.0f / q);
+            }
+            float u1 = rng_f(g), u2 = rng_f(g);
+            vec3 wo = smp_hg(v->anisotropy, r.d, u1, u2, &phase_pdf);
+            r.o = p;
+            r.d = wo;
+            cls = RAY_INDIRECT;
+            ++depth;
+            ++c->indirect_rays;
+            continue;
+        }
+        /* the ray left the volumes: it sees a sphere light or the environment */
+        if (light_hit >= 0) {
+            const light *l = &s->lights[light_hit];
+            float w = 1.0f;
+            if (cls != RAY_CAMERA)
+                w = smp_power_heuristic(phase_pdf, light_pdf(l, r.o, r.d) / (float)nsamplable);
+            L = v3_add(L, v3_mul(beta, v3_scale(l->radiance, w)));
+        } else {
+            vec3 env = light_environment(s, r.d);
+            if (!v3_is_zero(env)) {
+                float w = 1.0f;
+                if (cls != RAY_CAMERA) {
+                    float lp = 0;
+                    for (int i = 0; i < s->nlights; ++i)
+                        if (s->lights[i].type == LIGHT_ENVIRONMENT) lp += light_pdf(&s->lights[i], r.o, r.d);
+                    /* every environment light has the same pdf; MIS against the one chosen */
+                    int nenv = 0;
+                    for (int i = 0; i < s->nlights; ++i) nenv += s->lights[i].type == LIGHT_ENVIRONMENT;
+                    w = smp_power_heuristic(phase_pdf, lp / (float)nenv / (float)nsamplable);
+                }
+                L = v3_add(L, v3_mul(beta, v3_scale(env, w)));
+            }
+            if (cls == RAY_CAMERA) L = v3_add(L, v3_mul(beta, light_distant_disks(s, r.d)));
+        }
+        break;
+    }
+    return L;
+}
+
+float integ_alpha(const hz_scene *s, ray3 r, rng *g, integ_counters *c) {
+    const aggregate *agg = &s->aggregates[0];
+    float t_light = INFINITY;
+    int opaque = light_hit_sphere(s, &r, 0.0f, INFINITY, &t_light) >= 0;
+    if (s->render.alpha_estimator == ALPHA_RATIO) {
+        if (opaque) return 1.0f;
+        return 1.0f - trk_transmittance(s, agg, &r, t_light, RAY_CAMERA, g, &c->trk);
+    }
+    float t;
+    int vol;
+    if (trk_free_flight(s, agg, &r, t_light, RAY_CAMERA, g, &c->trk, &t, &vol)) return 1.0f;
+    return opaque ? 1.0f : 0.0f;
+}

@@ -1,0 +1,175 @@
+/* scene: the validated, in-memory scene that loading produces and rendering reads. */
+#ifndef HZ_SCENE_H
+#define HZ_SCENE_H
+
+#include <stdint.h>
+#include "haze/haze.h"
+#include "vec.h"
+#include "xform.h"
+#include "density.h"
+
+#define HZ_NAME_MAX 64
+#define HZ_MAX_MOTION 16 /* motion samples per object */
+
+/* Ray classes, each walking its own node bounds. */
+enum { RAY_CAMERA = 0, RAY_SHADOW = 1, RAY_INDIRECT = 2, RAY_CLASSES = 3 };
+#define VIS_CAMERA (1u << RAY_CAMERA)
+#define VIS_SHADOW (1u << RAY_SHADOW)
+#define VIS_INDIRECT (1u << RAY_INDIRECT)
+#define VIS_ALL (VIS_CAMERA | VIS_SHADOW | VIS_INDIRECT)
+
+enum { ACCEL_OCTREE = 0, ACCEL_GRID = 1, ACCEL_NONE = 2 };
+enum { ALPHA_DELTA = 0, ALPHA_RATIO = 1 };
+enum { SPACE_WORLD = 0, SPACE_CAMERA = 1 };
+
+enum {
+    AOV_ALBEDO = 1u << 0,
+    AOV_DEPTH = 1u << 1,
+    AOV_EMISSION = 1u << 2,
+    AOV_DIRECT = 1u << 3,
+    AOV_INDIRECT = 1u << 4,
+    AOV_DENSITY_EVALS = 1u << 5
+};
+
+typedef struct octree_params {
+    float threshold; /* T in the split rule; default 1.442 */
+    int max_depth;   /* default 12 */
+    int space;       /* SPACE_WORLD or SPACE_CAMERA */
+} octree_params;
+
+typedef struct render_params {
+    int width, height;    /* pixels */
+    int spp;              /* camera samples per pixel */
+    int max_depth;        /* scattering events per path */
+    uint64_t seed;
+    int threads;          /* 0 = all cores */
+    char *output;         /* EXR path (owned) */
+    int alpha;            /* write A from the alpha pass */
+    int alpha_estimator;  /* ALPHA_DELTA / ALPHA_RATIO */
+    int accel;            /* ACCEL_* */
+    int grid_resolution;  /* cells per axis of the grid baseline */
+    octree_params octree;
+    unsigned aovs;        /* AOV_* bits */
+} render_params;
+
+/* A transform that may move: n == 1 is static. Times increase. */
+typedef struct motion {
+    int n;
+    xf_sample s[HZ_MAX_MOTION];
+} motion;
+
+enum { CAM_PERSPECTIVE = 0, CAM_ORTHOGRAPHIC = 1 };
+typedef struct camera {
+    int type;
+    float fov;          /* vertical field of view, degrees (perspective) */
+    float height;       /* world-space view height (orthographic) */
+    motion xf;          /* camera-to-world */
+    float shutter[2];   /* shutter open, close (shutter units) */
+} camera;
+
+enum { LIGHT_DISTANT = 0, LIGHT_SPHERE, LIGHT_QUAD, LIGHT_ENVIRONMENT };
+typedef struct light {
+    int type;
+    char name[HZ_NAME_MAX];  /* "" when unnamed */
+    vec3 direction;          /* distant: unit, the way the light travels (world) */
+    vec3 irradiance;         /* distant: on a surface facing the light */
+    float angle;             /* distant: apparent diameter, degrees */
+    vec3 center;             /* sphere, world */
+    float radius;            /* sphere */
+    vec3 radiance;           /* sphere, quad, environment (constant) */
+    vec3 corner, edge_u, edge_v; /* quad, world; lit side = edge_u × edge_v */
+    char *map;               /* environment: equirect EXR path, resolved (owned), or NULL */
+    float scale;             /* environment map scale */
+    xform xf;                /* environment: light-to-world */
+    int has_xf;
+} light;
+
+enum { MAT_DIFFUSE = 0, MAT_DIELECTRIC, MAT_CONDUCTOR, MAT_MATTE };
+typedef struct material {
+    char name[HZ_NAME_MAX];
+    int type;
+    vec3 reflectance;       /* diffuse, conductor */
+    float ior;              /* dielectric, default 1.33 */
+    float roughness;        /* dielectric, conductor */
+    int interior;           /* dielectric: aggregate index, or -1 */
+} material;
+
+enum { SHAPE_SPHERE = 0, SHAPE_QUAD, SHAPE_MESH };
+typedef struct shape {
+    int type;
+    vec3 center; float radius;         /* sphere (before transform) */
+    vec3 corner, edge_u, edge_v;       /* quad (before transform) */
+    char *file;                        /* mesh: resolved path (owned) */
+    int material;                      /* index into materials */
+    motion xf;                         /* shape-to-world */
+    unsigned visibility;               /* VIS_* */
+} shape;
+
+typedef struct aggregate aggregate; /* accel.h */
+
+enum { EMIT_NONE = 0, EMIT_COLOR, EMIT_BLACKBODY, EMIT_GRID };
+typedef struct emission {
+    int type;
+    vec3 color;   /* EMIT_COLOR, EMIT_GRID */
+    float scale;
+    char grid[HZ_NAME_MAX]; /* EMIT_BLACKBODY, EMIT_GRID: grid name */
+} emission;
+
+typedef struct volume {
+    char name[HZ_NAME_MAX];
+    int aggregate;          /* index into scene aggregates */
+    dens_field density;     /* local space */
+    float density_scale;    /* extinction = density · density_scale, 1/unit */
+    vec3 albedo;
+    float anisotropy;       /* Henyey-Greenstein g in (-1, 1) */
+    emission emit;
+    vec3 emit_radiance;     /* EMIT_COLOR: color · scale (Le) */
+    motion xf;              /* local-to-world */
+    xform to_world, to_local; /* static case: s[0] and its inverse */
+    box3 world_bounds;      /* bounds of the density's support in world space */
+    float max_extinction;   /* conservative max over the whole volume */
+    unsigned visibility;    /* VIS_* */
+    int matte;
+    int nlights;            /* -1 = every light */
+    int *lights;            /* indices into scene lights */
+} volume;
+
+struct hz_scene {
+    char *path;             /* the scene file as given */
+    char *dir;              /* its folder, for relative paths */
+    render_params render;
+    camera cam;
+    int nlights; light *lights;
+    int nmaterials; material *materials;
+    int nshapes; shape *shapes;
+    int naggregates; aggregate *aggregates; /* [0] is "global" */
+    char (*aggregate_names)[HZ_NAME_MAX];
+    octree_params *aggregate_octree;        /* per aggregate: render.octree with overrides */
+    int nvolumes; volume *volumes;
+    struct film *film;
+    double load_seconds, build_seconds;
+    double last_render_seconds;             /* of the last hz_render */
+    int nwarnings;                          /* warnings kept (at most 8), for the CLI to print */
+    char warnings[8][512];
+};
+
+/* Parses and validates path into s (zeroed by the caller). Errors name file and place. */
+hz_status scene_load_json(hz_scene *s, const char *path, hz_error *err);
+/* Applies CLI overrides after loading. */
+hz_status scene_apply_overrides(hz_scene *s, const hz_overrides *ov, hz_error *err);
+void scene_free_contents(hz_scene *s);
+/* Records a one-line warning (the library never prints). */
+void scene_warn(hz_scene *s, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 2, 3)))
+#endif
+    ;
+
+/* Formats err->message as "file: place: message". */
+void hz_errorf(hz_error *err, hz_status code, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 3, 4)))
+#endif
+    ;
+
+#endif

@@ -1,0 +1,84 @@
+/* track: delta tracking (free flight) and residual ratio tracking (transmittance). */
+#include "track.h"
+#include "volume.h"
+
+float trk_extinction(const hz_scene *s, const seg *sg, vec3 p, int cls, trk_counters *c) {
+    float sum = 0;
+    unsigned bit = 1u << cls;
+    for (uint32_t i = 0; i < sg->nvols; ++i) {
+        const volume *v = &s->volumes[sg->vols[i]];
+        if (v->visibility & bit) sum += vol_extinction(v, p, &c->density_evals);
+    }
+    return sum;
+}
+
+static inline float exp_step(rng *g, float rate) { return -logf(1.0f - rng_f(g)) / rate; }
+
+int trk_free_flight(const hz_scene *s, const aggregate *a, const ray3 *r, float tmax, int cls, rng *g,
+                    trk_counters *c, float *t_hit, int *vol_hit) {
+    walker w;
+    w.include_empty = 0;
+    walk_begin(&w, a, r, 0.0f, tmax, cls);
+    seg sg;
+    unsigned bit = 1u << cls;
+    while (walk_next(&w, &sg)) {
+        ++c->segments;
+        if (!(sg.maj > 0)) continue;
+        float t = sg.t0;
+        for (;;) {
+            t += exp_step(g, sg.maj);
+            if (t >= sg.t1) break; /* memoryless: restart at the next segment */
+            vec3 p = ray_at(r, t);
+            /* One uniform decides both whether the collision is real (prob σt/σmaj) and which
+               volume owns it (prob σi/σt): walk the cumulative sum against ξ·σmaj and stop at
+               the first volume that passes it, so a real collision often costs fewer evaluations. */
+            float target = rng_f(g) * sg.maj, cum = 0;
+            for (uint32_t i = 0; i < sg.nvols; ++i) {
+                const volume *v = &s->volumes[sg.vols[i]];
+                if (!(v->visibility & bit)) continue;
+                cum += vol_extinction(v, p, &c->density_evals);
+                if (cum > target) {
+                    ++c->real_collisions;
+                    *t_hit = t;
+                    *vol_hit = (int)sg.vols[i];
+                    return 1;
+                }
+            }
+            ++c->null_collisions;
+        }
+    }
+    return 0;
+}
+
+float trk_transmittance(const hz_scene *s, const aggregate *a, const ray3 *r, float tmax, int cls, rng *g,
+                        trk_counters *c) {
+    walker w;
+    w.include_empty = 0;
+    walk_begin(&w, a, r, 0.0f, tmax, cls);
+    seg sg;
+    float T = 1.0f;
+    while (walk_next(&w, &sg)) {
+        ++c->segments;
+        if (!(sg.maj > 0)) continue;
+        float minor = sg.min > 0 ? sg.min : 0.0f;
+        T *= expf(-minor * (sg.t1 - sg.t0));
+        float rate = sg.maj - minor;
+        if (rate > 1e-6f * sg.maj) {
+            float t = sg.t0;
+            for (;;) {
+                t += exp_step(g, rate);
+                if (t >= sg.t1) break;
+                float sigma = trk_extinction(s, &sg, ray_at(r, t), cls, c);
+                T *= 1.0f - (sigma - minor) / rate;
+                ++c->null_collisions;
+            }
+        }
+        /* Russian roulette once the estimate is small: unbiased, and it stops long walks
+           through dense media that would only multiply a tiny number */
+        if (T < 0.05f) {
+            if (!(T > 0) || rng_f(g) < 0.5f) return 0.0f;
+            T *= 2.0f;
+        }
+    }
+    return T;
+}

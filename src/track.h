@@ -1,0 +1,28 @@
+/* track: free-flight sampling and transmittance estimation over majorant segments. They
+   see only segments (accel.h), never the structure that made them. */
+#ifndef HZ_TRACK_H
+#define HZ_TRACK_H
+
+#include "accel.h"
+#include "rng.h"
+
+/* Per-thread counters the trackers add to. */
+typedef struct trk_counters {
+    uint64_t density_evals, segments, real_collisions, null_collisions;
+} trk_counters;
+
+/* Delta tracking along r over (0, tmax) through aggregate a for ray class cls. Returns 1 at a
+   real collision, with its distance and the volume it belongs to (picked in proportion to
+   its extinction there); 0 when the ray leaves without one. */
+int trk_free_flight(const hz_scene *s, const aggregate *a, const ray3 *r, float tmax, int cls, rng *g,
+                    trk_counters *c, float *t_hit, int *vol_hit);
+
+/* Transmittance estimate along r over (0, tmax): residual ratio tracking with the segment
+   minorant as control variate (plain ratio tracking where the minorant is 0). */
+float trk_transmittance(const hz_scene *s, const aggregate *a, const ray3 *r, float tmax, int cls, rng *g,
+                        trk_counters *c);
+
+/* Summed extinction at p of the segment's volumes visible to cls. */
+float trk_extinction(const hz_scene *s, const seg *sg, vec3 p, int cls, trk_counters *c);
+
+#endif
