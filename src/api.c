@@ -84,6 +84,10 @@ hz_status hz_write_png(const hz_scene *s, const char *path, hz_error *err) {
 }
 
 const char *hz_scene_output(const hz_scene *s) { return s->render.output; }
+int hz_scene_warning_count(const hz_scene *s) { return s->nwarnings; }
+const char *hz_scene_warning(const hz_scene *s, int i) {
+    return i >= 0 && i < s->nwarnings ? s->warnings[i] : NULL;
+}
 int hz_film_width(const hz_scene *s) { return s->film->width; }
 int hz_film_height(const hz_scene *s) { return s->film->height; }
 

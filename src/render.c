@@ -160,6 +160,11 @@ hz_status render_frame(hz_scene *s, hz_progress_fn progress, void *user, hz_stat
     stats->render_seconds = now_seconds() - t0;
     stats->build_seconds = s->build_seconds;
     stats->samples_per_second = stats->render_seconds > 0 ? (double)total / stats->render_seconds : 0;
+    stats->spp = rp->spp;
+    stats->threads = started;
+    stats->width = rp->width;
+    stats->height = rp->height;
+    stats->seed = rp->seed;
     f->spp = rp->spp;
     return HZ_OK;
 }

@@ -61,8 +61,15 @@ typedef struct hz_stats {
     double build_seconds;         /* aggregate builds */
     double render_seconds;        /* rendering only */
     double samples_per_second;    /* pixel samples per second of render time */
+    int spp;                      /* samples per pixel rendered */
+    int threads;                  /* render threads used */
+    int width, height;            /* image size */
+    uint64_t seed;                /* base seed */
 } hz_stats;
 
+/* Progress: called about ten times a second from the thread that called hz_render, never
+   from a worker; done and total count pixel samples of the frame (the alpha pass runs with
+   each sample, so it is not counted apart); done never decreases within one render. */
 typedef void (*hz_progress_fn)(void *user, uint64_t done, uint64_t total, double seconds);
 
 /* Renders the loaded scene into its film; progress may be NULL. */
@@ -79,6 +86,10 @@ char *hz_scene_info_json(const hz_scene *s, int pretty);
 char *hz_scene_info_text(const hz_scene *s);
 
 const char *hz_scene_output(const hz_scene *s);
+
+/* Warnings recorded while loading (for example NaN voxels set to 0), one line each. */
+int hz_scene_warning_count(const hz_scene *s);
+const char *hz_scene_warning(const hz_scene *s, int i);
 
 /* The rendered film: size, and per pixel the mean of channels R, G, B, A and the variance of
    that mean (sample variance / spp), so callers can test within standard errors. */
