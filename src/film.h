@@ -38,7 +38,8 @@ typedef struct image_meta {
 /* Writes every channel as 32-bit float scanlines through OpenEXRCore, to path + ".tmp"
    then rename(); never leaves a partial file at path. */
 hz_status film_write_exr(const film *f, const image_meta *m, const char *path, hz_error *err);
-/* sRGB 8-bit RGBA PNG through stb_image_write, clamped; also through a temporary name. */
+/* Opaque sRGB 8-bit RGB preview PNG through stb_image_write, clamped (alpha lives in the
+   EXR); also through a temporary name. */
 hz_status film_write_png(const film *f, const char *path, hz_error *err);
 /* Reads back an EXR's channels (for tests and environment maps): allocates *pixels as
    width·height·nchannels floats in the order of names[]; missing channels are an error. */

@@ -1,0 +1,466 @@
+/* image_io: writes the film as a float EXR (OpenEXRCore) and an sRGB PNG preview (stb), and
+   reads EXR channels back. */
+#include <errno.h>
+#include <limits.h>
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include <openexr.h>
+#include <stb_image_write.h>
+
+#include "film.h"
+#include "scene.h"
+
+/* OpenEXRCore reports details through a callback (by default it prints them); the library
+   must not print, so the first message of the current call is kept here, per thread. */
+static _Thread_local char exr_message[512];
+
+static void capture_error(exr_const_context_t ctxt, exr_result_t code, const char *msg) {
+    (void)ctxt;
+    if (exr_message[0]) return; /* the first message is the specific one; later ones cascade */
+    snprintf(exr_message, sizeof exr_message, "%s",
+             msg && msg[0] ? msg : exr_get_default_error_message(code));
+}
+
+static const char *exr_problem(exr_result_t rv) {
+    return exr_message[0] ? exr_message : exr_get_default_error_message(rv);
+}
+
+static exr_context_initializer_t context_init(void) {
+    exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
+    init.error_handler_fn = capture_error;
+    exr_message[0] = '\0';
+    return init;
+}
+
+/* path + ".tmp", or NULL when out of memory. */
+static char *temp_name(const char *path) {
+    size_t n = strlen(path);
+    char *t = malloc(n + 5);
+    if (t) {
+        memcpy(t, path, n);
+        memcpy(t + n, ".tmp", 5);
+    }
+    return t;
+}
+
+/* Explains why a file could not be created at path: a missing folder is the usual cause. */
+static const char *create_problem(const char *path, int saved_errno, char *buf, size_t size) {
+    const char *slash = strrchr(path, '/');
+    if (slash && slash != path) {
+        size_t n = (size_t)(slash - path);
+        if (n < size) {
+            struct stat st;
+            memcpy(buf, path, n);
+            buf[n] = '\0';
+            if (stat(buf, &st) != 0) {
+                char dir[512];
+                snprintf(dir, sizeof dir, "%s", buf);
+                snprintf(buf, size, "the directory '%s' does not exist", dir);
+                return buf;
+            }
+            if (!S_ISDIR(st.st_mode)) {
+                char dir[512];
+                snprintf(dir, sizeof dir, "%s", buf);
+                snprintf(buf, size, "'%s' is not a directory", dir);
+                return buf;
+            }
+        }
+    }
+    return saved_errno ? strerror(saved_errno) : NULL;
+}
+
+/* Renames the finished temporary file onto path. */
+static hz_status commit(const char *tmp, const char *path, const char *kind, hz_error *err) {
+    if (rename(tmp, path) != 0) {
+        int e = errno;
+        remove(tmp);
+        hz_errorf(err, HZ_ERR_IO, "%s: cannot write %s: cannot rename the temporary file '%s': %s",
+                  path, kind, tmp, strerror(e));
+        return HZ_ERR_IO;
+    }
+    return HZ_OK;
+}
+
+hz_status film_write_exr(const film *f, const image_meta *m, const char *path, hz_error *err) {
+    char *tmp = temp_name(path);
+    if (!tmp) {
+        hz_errorf(err, HZ_ERR_NOMEM, "%s: out of memory writing the EXR", path);
+        return HZ_ERR_NOMEM;
+    }
+    exr_context_initializer_t init = context_init();
+    exr_context_t ctx = NULL;
+    exr_encode_pipeline_t enc = EXR_ENCODE_PIPELINE_INITIALIZER;
+    int have_enc = 0;
+    float *planes = NULL;
+    hz_status st = HZ_ERR_IO;
+    const char *stage = "";
+    int part = 0;
+
+    exr_result_t rv = exr_start_write(&ctx, tmp, EXR_WRITE_FILE_DIRECTLY, &init);
+    if (rv != EXR_ERR_SUCCESS) {
+        char buf[1024];
+        const char *why = create_problem(path, 0, buf, sizeof buf);
+        hz_errorf(err, HZ_ERR_IO, "%s: cannot write EXR: %s", path, why ? why : exr_problem(rv));
+        ctx = NULL;
+        goto fail;
+    }
+
+    stage = "setting up the header";
+    rv = exr_add_part(ctx, NULL, EXR_STORAGE_SCANLINE, &part);
+    if (rv == EXR_ERR_SUCCESS)
+        rv = exr_initialize_required_attr_simple(ctx, part, f->width, f->height,
+                                                 EXR_COMPRESSION_ZIP);
+    /* exr_add_channel keeps the channel list sorted by name, as the file format requires */
+    for (int c = 0; rv == EXR_ERR_SUCCESS && c < f->nchannels; ++c)
+        rv = exr_add_channel(ctx, part, f->names[c], EXR_PIXEL_FLOAT, EXR_PERCEPTUALLY_LOGARITHMIC,
+                             1, 1);
+    if (rv == EXR_ERR_SUCCESS) rv = exr_attr_set_string(ctx, part, "software", "haze " HZ_VERSION_STRING);
+    if (m) {
+        char seed[32];
+        snprintf(seed, sizeof seed, "%llu", m->seed);
+        if (rv == EXR_ERR_SUCCESS && m->scene)
+            rv = exr_attr_set_string(ctx, part, "haze:scene", m->scene);
+        /* a string: the seed is 64-bit and an EXR int attribute is 32-bit */
+        if (rv == EXR_ERR_SUCCESS) rv = exr_attr_set_string(ctx, part, "haze:seed", seed);
+        if (rv == EXR_ERR_SUCCESS) rv = exr_attr_set_int(ctx, part, "haze:spp", m->spp);
+        if (rv == EXR_ERR_SUCCESS)
+            rv = exr_attr_set_double(ctx, part, "haze:render_seconds", m->render_seconds);
+    }
+    if (rv != EXR_ERR_SUCCESS) goto exr_fail;
+
+    stage = "writing the header";
+    rv = exr_write_header(ctx);
+    if (rv != EXR_ERR_SUCCESS) goto exr_fail;
+
+    int32_t lines = 0;
+    stage = "writing the pixels";
+    rv = exr_get_scanlines_per_chunk(ctx, part, &lines);
+    if (rv != EXR_ERR_SUCCESS) goto exr_fail;
+    if (lines < 1) lines = 1;
+
+    /* one plane of floats per channel for the scanlines of one chunk */
+    size_t plane = (size_t)f->width * (size_t)lines;
+    planes = malloc(plane * (size_t)f->nchannels * sizeof *planes);
+    if (!planes) {
+        st = HZ_ERR_NOMEM;
+        hz_errorf(err, HZ_ERR_NOMEM, "%s: out of memory writing the EXR", path);
+        goto fail;
+    }
+
+    for (int y0 = 0; y0 < f->height; y0 += lines) {
+        exr_chunk_info_t cinfo;
+        rv = exr_write_scanline_chunk_info(ctx, part, y0, &cinfo);
+        if (rv != EXR_ERR_SUCCESS) goto exr_fail;
+        if (!have_enc) {
+            rv = exr_encoding_initialize(ctx, part, &cinfo, &enc);
+            if (rv != EXR_ERR_SUCCESS) goto exr_fail;
+            have_enc = 1;
+        } else {
+            rv = exr_encoding_update(ctx, part, &cinfo, &enc);
+            if (rv != EXR_ERR_SUCCESS) goto exr_fail;
+        }
+
+        int n = cinfo.height;
+        for (int c = 0; c < f->nchannels; ++c) {
+            float *p = planes + (size_t)c * plane;
+            for (int y = 0; y < n; ++y)
+                for (int x = 0; x < f->width; ++x)
+                    p[(size_t)y * f->width + x] = (float)film_mean(f, x, y0 + y, c);
+        }
+        for (int k = 0; k < enc.channel_count; ++k) {
+            exr_coding_channel_info_t *ch = &enc.channels[k];
+            int c = film_channel(f, ch->channel_name);
+            if (c < 0) {
+                st = HZ_ERR_INTERNAL;
+                hz_errorf(err, HZ_ERR_INTERNAL, "%s: the EXR encoder lists unknown channel '%s'",
+                          path, ch->channel_name);
+                goto fail;
+            }
+            ch->encode_from_ptr = (const uint8_t *)(planes + (size_t)c * plane);
+            ch->user_data_type = EXR_PIXEL_FLOAT;
+            ch->user_bytes_per_element = (int16_t)sizeof(float);
+            ch->user_pixel_stride = (int32_t)sizeof(float);
+            ch->user_line_stride = (int32_t)(sizeof(float) * (size_t)f->width);
+        }
+        if (y0 == 0) {
+            rv = exr_encoding_choose_default_routines(ctx, part, &enc);
+            if (rv != EXR_ERR_SUCCESS) goto exr_fail;
+        }
+        rv = exr_encoding_run(ctx, part, &enc);
+        if (rv != EXR_ERR_SUCCESS) goto exr_fail;
+    }
+
+    exr_encoding_destroy(ctx, &enc);
+    have_enc = 0;
+    free(planes);
+    planes = NULL;
+    stage = "finishing the file";
+    rv = exr_finish(&ctx);
+    ctx = NULL;
+    if (rv != EXR_ERR_SUCCESS) goto exr_fail;
+
+    st = commit(tmp, path, "EXR", err);
+    free(tmp);
+    return st;
+
+exr_fail:
+    st = rv == EXR_ERR_OUT_OF_MEMORY ? HZ_ERR_NOMEM : HZ_ERR_IO;
+    hz_errorf(err, st, "%s: cannot write EXR: %s: %s", path, stage, exr_problem(rv));
+fail:
+    if (have_enc) exr_encoding_destroy(ctx, &enc);
+    if (ctx) exr_finish(&ctx);
+    free(planes);
+    remove(tmp);
+    free(tmp);
+    return st;
+}
+
+/* Linear value to an 8-bit sRGB code: clamp to [0, 1] (NaN to 0), the exact piecewise
+   transfer function, round to nearest. */
+static unsigned char srgb8(double v) {
+    if (!(v > 0.0)) v = 0.0;
+    if (v > 1.0) v = 1.0;
+    double s = v <= 0.0031308 ? 12.92 * v : 1.055 * pow(v, 1.0 / 2.4) - 0.055;
+    long q = lround(s * 255.0);
+    return (unsigned char)(q < 0 ? 0 : q > 255 ? 255 : q);
+}
+
+/* The PNG is an opaque RGB preview: the colour is premultiplied by coverage (the background
+   contributes black), and a preview whose transparency hides the background is confusing, so
+   alpha is not written; the EXR holds A. */
+hz_status film_write_png(const film *f, const char *path, hz_error *err) {
+    size_t row = (size_t)f->width * 3;
+    unsigned char *img = malloc(row * (size_t)f->height);
+    char *tmp = temp_name(path);
+    if (!img || !tmp) {
+        free(img);
+        free(tmp);
+        hz_errorf(err, HZ_ERR_NOMEM, "%s: out of memory writing the PNG", path);
+        return HZ_ERR_NOMEM;
+    }
+    for (int y = 0; y < f->height; ++y)
+        for (int x = 0; x < f->width; ++x)
+            for (int c = 0; c < 3; ++c)
+                img[(size_t)y * row + (size_t)x * 3 + c] = srgb8(film_mean(f, x, y, c));
+
+    errno = 0;
+    int ok = f->width <= INT_MAX / 3 &&
+             stbi_write_png(tmp, f->width, f->height, 3, img, (int)row) != 0;
+    int e = errno;
+    free(img);
+    if (!ok) {
+        char buf[1024];
+        const char *why = create_problem(path, e, buf, sizeof buf);
+        remove(tmp);
+        free(tmp);
+        hz_errorf(err, HZ_ERR_IO, "%s: cannot write PNG: %s", path, why ? why : "write failed");
+        return HZ_ERR_IO;
+    }
+    hz_status st = commit(tmp, path, "PNG", err);
+    free(tmp);
+    return st;
+}
+
+/* Decodes one chunk whose top-left pixel is (x0, y0) from the data window's corner into the
+   per-channel planes (w pixels wide). src[k] is the plane of file channel k, or NULL. */
+static exr_result_t decode_chunk(exr_context_t ctx, exr_decode_pipeline_t *dec, int *have_dec,
+                                 const exr_chunk_info_t *cinfo, int64_t x0, int64_t y0, int64_t w,
+                                 int64_t h, const exr_attr_chlist_t *chlist, float **src) {
+    exr_result_t rv;
+    if (!*have_dec) {
+        rv = exr_decoding_initialize(ctx, 0, cinfo, dec);
+        if (rv != EXR_ERR_SUCCESS) return rv;
+        *have_dec = 1;
+    } else {
+        rv = exr_decoding_update(ctx, 0, cinfo, dec);
+        if (rv != EXR_ERR_SUCCESS) return rv;
+    }
+    if (x0 < 0 || y0 < 0 || cinfo->width < 0 || cinfo->height < 0 || x0 + cinfo->width > w ||
+        y0 + cinfo->height > h) {
+        snprintf(exr_message, sizeof exr_message, "chunk %d lies outside the data window",
+                 (int)cinfo->idx);
+        return EXR_ERR_CORRUPT_CHUNK;
+    }
+    for (int k = 0; k < dec->channel_count; ++k) {
+        exr_coding_channel_info_t *ch = &dec->channels[k];
+        float *plane = NULL;
+        for (int j = 0; j < chlist->num_channels; ++j)
+            if (src[j] && strcmp(chlist->entries[j].name.str, ch->channel_name) == 0) plane = src[j];
+        if (!plane || ch->height == 0 || ch->width == 0) {
+            ch->decode_to_ptr = NULL; /* not requested: skipped */
+            continue;
+        }
+        /* separate planes, not interleaved: OpenEXRCore 3.1.5 interleaves half channels wrongly */
+        ch->decode_to_ptr = (uint8_t *)(plane + y0 * w + x0);
+        ch->user_data_type = ch->data_type == EXR_PIXEL_UINT ? EXR_PIXEL_UINT : EXR_PIXEL_FLOAT;
+        ch->user_bytes_per_element = 4;
+        ch->user_pixel_stride = 4;
+        ch->user_line_stride = (int32_t)(4 * w);
+    }
+    rv = exr_decoding_choose_default_routines(ctx, 0, dec);
+    if (rv != EXR_ERR_SUCCESS) return rv;
+    return exr_decoding_run(ctx, 0, dec);
+}
+
+hz_status image_read_exr(const char *path, const char *const *names, int nnames, int *width,
+                         int *height, float **pixels, hz_error *err) {
+    *pixels = NULL;
+    *width = *height = 0;
+    if (nnames < 1) {
+        hz_errorf(err, HZ_ERR_INTERNAL, "%s: reading an EXR with no channels requested", path);
+        return HZ_ERR_INTERNAL;
+    }
+    exr_context_initializer_t init = context_init();
+    /* a damaged file is an error, not something to search for salvageable chunks */
+    init.flags |= EXR_CONTEXT_FLAG_DISABLE_CHUNK_RECONSTRUCTION;
+    exr_context_t ctx = NULL;
+    exr_decode_pipeline_t dec = EXR_DECODE_PIPELINE_INITIALIZER;
+    int have_dec = 0;
+    float *planes = NULL, **src = NULL;
+    int *chan_of = NULL;
+    hz_status st = HZ_ERR_IO;
+
+    exr_result_t rv = exr_start_read(&ctx, path, &init);
+    if (rv != EXR_ERR_SUCCESS) {
+        hz_errorf(err, HZ_ERR_IO, "%s: cannot read EXR: %s", path, exr_problem(rv));
+        return HZ_ERR_IO;
+    }
+
+    int nparts = 0;
+    exr_storage_t storage = EXR_STORAGE_SCANLINE;
+    exr_attr_box2i_t dw;
+    const exr_attr_chlist_t *chlist = NULL;
+    rv = exr_get_count(ctx, &nparts);
+    if (rv == EXR_ERR_SUCCESS && nparts < 1) {
+        hz_errorf(err, HZ_ERR_IO, "%s: cannot read EXR: the file has no image part", path);
+        goto fail;
+    }
+    if (rv == EXR_ERR_SUCCESS) rv = exr_get_storage(ctx, 0, &storage);
+    if (rv == EXR_ERR_SUCCESS) rv = exr_get_data_window(ctx, 0, &dw);
+    if (rv == EXR_ERR_SUCCESS) rv = exr_get_channels(ctx, 0, &chlist);
+    if (rv != EXR_ERR_SUCCESS) goto exr_fail;
+    if (storage != EXR_STORAGE_SCANLINE && storage != EXR_STORAGE_TILED) {
+        st = HZ_ERR_UNSUPPORTED;
+        hz_errorf(err, st, "%s: deep EXR images are not supported", path);
+        goto fail;
+    }
+    int64_t w = (int64_t)dw.max.x - dw.min.x + 1, h = (int64_t)dw.max.y - dw.min.y + 1;
+    if (w < 1 || h < 1 || w > INT_MAX || h > INT_MAX ||
+        (uint64_t)w * (uint64_t)h > SIZE_MAX / sizeof(float) / (size_t)nnames ||
+        !chlist) {
+        hz_errorf(err, HZ_ERR_IO, "%s: cannot read EXR: invalid data window", path);
+        goto fail;
+    }
+
+    /* chan_of[i]: the file channel holding names[i] */
+    size_t npix = (size_t)w * (size_t)h;
+    chan_of = malloc(sizeof *chan_of * (size_t)nnames);
+    src = calloc((size_t)chlist->num_channels + 1, sizeof *src);
+    planes = calloc(npix * (size_t)nnames, sizeof *planes);
+    if (!chan_of || !src || !planes) {
+        st = HZ_ERR_NOMEM;
+        hz_errorf(err, st, "%s: out of memory reading a %lldx%lld EXR", path, (long long)w,
+                  (long long)h);
+        goto fail;
+    }
+    for (int i = 0; i < nnames; ++i) {
+        chan_of[i] = -1;
+        for (int j = 0; j < chlist->num_channels; ++j)
+            if (strcmp(chlist->entries[j].name.str, names[i]) == 0) chan_of[i] = j;
+        if (chan_of[i] < 0) {
+            st = HZ_ERR_INVALID;
+            hz_errorf(err, st, "%s: the EXR has no channel '%s'", path, names[i]);
+            goto fail;
+        }
+        const exr_attr_chlist_entry_t *e = &chlist->entries[chan_of[i]];
+        if (e->x_sampling != 1 || e->y_sampling != 1) {
+            st = HZ_ERR_UNSUPPORTED;
+            hz_errorf(err, st, "%s: channel '%s' is subsampled, which is not supported", path,
+                      names[i]);
+            goto fail;
+        }
+        if (!src[chan_of[i]]) src[chan_of[i]] = planes + (size_t)i * npix;
+    }
+
+    if (storage == EXR_STORAGE_SCANLINE) {
+        int32_t lines = 0;
+        rv = exr_get_scanlines_per_chunk(ctx, 0, &lines);
+        if (rv != EXR_ERR_SUCCESS) goto exr_fail;
+        if (lines < 1) lines = 1;
+        for (int64_t y = dw.min.y; y <= dw.max.y; y += lines) {
+            exr_chunk_info_t cinfo;
+            rv = exr_read_scanline_chunk_info(ctx, 0, (int)y, &cinfo);
+            if (rv == EXR_ERR_SUCCESS)
+                rv = decode_chunk(ctx, &dec, &have_dec, &cinfo, (int64_t)cinfo.start_x - dw.min.x,
+                                  (int64_t)cinfo.start_y - dw.min.y, w, h, chlist, src);
+            if (rv != EXR_ERR_SUCCESS) goto exr_fail;
+        }
+    } else {
+        uint32_t tw = 0, th = 0;
+        exr_tile_level_mode_t level;
+        exr_tile_round_mode_t round;
+        rv = exr_get_tile_descriptor(ctx, 0, &tw, &th, &level, &round);
+        if (rv != EXR_ERR_SUCCESS) goto exr_fail;
+        if (tw == 0 || th == 0) {
+            hz_errorf(err, HZ_ERR_IO, "%s: cannot read EXR: invalid tile size", path);
+            goto fail;
+        }
+        int64_t ntx = (w + tw - 1) / tw, nty = (h + th - 1) / th;
+        for (int64_t ty = 0; ty < nty; ++ty)
+            for (int64_t tx = 0; tx < ntx; ++tx) {
+                exr_chunk_info_t cinfo;
+                rv = exr_read_tile_chunk_info(ctx, 0, (int)tx, (int)ty, 0, 0, &cinfo);
+                if (rv == EXR_ERR_SUCCESS)
+                    rv = decode_chunk(ctx, &dec, &have_dec, &cinfo, tx * tw, ty * th, w, h,
+                                      chlist, src);
+                if (rv != EXR_ERR_SUCCESS) goto exr_fail;
+            }
+    }
+    if (have_dec) exr_decoding_destroy(ctx, &dec);
+    have_dec = 0;
+
+    float *out = malloc(npix * (size_t)nnames * sizeof *out);
+    if (!out) {
+        st = HZ_ERR_NOMEM;
+        hz_errorf(err, st, "%s: out of memory reading a %lldx%lld EXR", path, (long long)w,
+                  (long long)h);
+        goto fail;
+    }
+    for (int i = 0; i < nnames; ++i) {
+        const float *p = src[chan_of[i]];
+        int is_uint = chlist->entries[chan_of[i]].pixel_type == EXR_PIXEL_UINT;
+        for (size_t q = 0; q < npix; ++q) {
+            float v = p[q];
+            if (is_uint) {
+                uint32_t u;
+                memcpy(&u, &p[q], sizeof u);
+                v = (float)u;
+            }
+            out[q * (size_t)nnames + (size_t)i] = v;
+        }
+    }
+    exr_finish(&ctx);
+    free(planes);
+    free(src);
+    free(chan_of);
+    *pixels = out;
+    *width = (int)w;
+    *height = (int)h;
+    return HZ_OK;
+
+exr_fail:
+    st = rv == EXR_ERR_OUT_OF_MEMORY ? HZ_ERR_NOMEM : HZ_ERR_IO;
+    hz_errorf(err, st, "%s: cannot read EXR: %s", path, exr_problem(rv));
+fail:
+    if (have_dec) exr_decoding_destroy(ctx, &dec);
+    exr_finish(&ctx);
+    free(planes);
+    free(src);
+    free(chan_of);
+    return st;
+}
