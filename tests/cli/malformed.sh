@@ -1,0 +1,151 @@
+# malformed: every scene in tests/scenes/bad must fail to render with exit status 2 and one
+# line on stderr naming the file and the place, and must leave no image behind.
+# usage: bash malformed.sh HAZE_BINARY SOURCE_DIR BUILD_DIR
+set -u
+
+haze=${1:?usage: malformed.sh HAZE SOURCE_DIR BUILD_DIR}
+src=${2:?usage: malformed.sh HAZE SOURCE_DIR BUILD_DIR}
+build=${3:?usage: malformed.sh HAZE SOURCE_DIR BUILD_DIR}
+bad="$src/tests/scenes/bad"
+
+# scene file -> what must follow the file name in the message: the JSON path (": render.spp:")
+# or, for JSON syntax errors, the line (":4:")
+declare -A expect=(
+    [accel_number.json]=": render.accel: expected a string"
+    [aggregate_undefined.json]=": volumes[0].aggregate: unknown aggregate \"water\""
+    [aggregate_unseen.json]=": aggregates.water: aggregate \"water\" is not the interior_aggregate"
+    [albedo_above_one.json]=": volumes[0].albedo[1]: must be <= 1"
+    [anisotropy_one.json]=": volumes[0].anisotropy: must be < 1"
+    [aov_unknown.json]=": render.aovs[1]: unknown AOV \"normal\""
+    [bounds_empty.json]=": volumes[0].density.bounds: empty box"
+    [camera_key_wrong_type.json]=": camera.fov: unknown key \"fov\""
+    [camera_missing.json]=": missing required key \"camera\""
+    [dense_file_missing.json]=": volumes[0].density.file: cannot read"
+    [dense_file_wrong_size.json]=": volumes[0].density.file: "
+    [dense_too_many_cells.json]=": volumes[0].density.resolution: "
+    [dense_values_count.json]=": volumes[0].density.values: expected 8 values"
+    [density_missing.json]=": volumes[0]: missing required key \"density\""
+    [density_type_typo.json]=": volumes[2].density.type: unknown type \"nosie\" (expected constant, dense, nanovdb, noise, sphere)"
+    [dielectric_unknown_aggregate.json]=": materials.glass.interior_aggregate: unknown aggregate \"waterr\""
+    [distant_zero_direction.json]=": lights[0].direction: must be non-zero"
+    [duplicate_key.json]=":4:"
+    [emission_mode.json]=": volumes[0].emission.mode: unknown mode \"planck\""
+    [empty_file.json]=":1:"
+    [environment_radiance_and_map.json]=": lights[0]: give radiance or map, not both"
+    [falloff_above_radius.json]=": volumes[0].density.falloff: must be <= 1"
+    [float_overflow.json]=": volumes[0].density_scale: "
+    [format_missing.json]=": missing required key \"format\""
+    [format_wrong.json]=": format: unsupported format \"haze-2\""
+    [fov_180.json]=": camera.fov: must be < 180"
+    [grid_resolution_zero.json]=": render.grid_resolution: must be >= 1"
+    [light_names_duplicate.json]=": lights[1].name: duplicate light name \"key\""
+    [light_type_unknown.json]=": lights[0].type: unknown type \"spot\""
+    [look_at_degenerate.json]=": camera.transform[0].look_at: "
+    [material_undefined.json]=": shapes[0].material: unknown material \"glas\""
+    [mesh_file_missing.json]=": shapes[0].file: cannot read"
+    [motion_empty.json]=": volumes[0].motion: "
+    [motion_times_not_increasing.json]=": camera.motion[1].time: "
+    [noise_octaves.json]=": volumes[0].density.octaves: must be <= 12"
+    [projective_matrix.json]=": camera.transform: projective matrices are not supported"
+    [rgb_two_numbers.json]=": lights[0].radiance: expected 3 numbers"
+    [rotate_zero_axis.json]=": volumes[0].transform[0].rotate: "
+    [seed_negative.json]=": render.seed: must be >= 0"
+    [shutter_reversed.json]=": camera.shutter: "
+    [spp_fraction.json]=": render.spp: expected an integer"
+    [spp_string.json]=": render.spp: expected an integer, got a string"
+    [spp_zero.json]=": render.spp: must be >= 1"
+    [step_two_keys.json]=": camera.transform[0]: "
+    [syntax_missing_comma.json]=":4:"
+    [syntax_trailing_comma.json]=":4:"
+    [threshold_zero.json]=": render.octree.threshold: must be > 0"
+    [top_level_array.json]=": expected a JSON object at the top level"
+    [transform_singular.json]=": volumes[0].transform: transform is singular"
+    [unknown_density_key.json]=": volumes[0].density.densty: unknown key \"densty\""
+    [unknown_render_key.json]=": render.sppp: unknown key \"sppp\""
+    [unknown_top_key.json]=": lighting: unknown key \"lighting\""
+    [visibility_not_bool.json]=": volumes[0].visibility.shadow: expected a boolean"
+    [volume_unknown_light.json]=": volumes[0].lights[0]: unknown light \"rim\""
+    [width_negative.json]=": render.width: must be >= 1"
+)
+
+# a second substring that must appear anywhere in the message, where the place is not enough
+declare -A also=(
+    [dense_file_missing.json]="no_such_grid.raw"
+    [dense_file_wrong_size.json]="dense_wrong_size.raw\" is 28 bytes, expected 32"
+    [mesh_file_missing.json]="no_such_bunny.obj"
+)
+
+passed=0
+failed=0
+fail() {
+    echo "FAIL $1: $2"
+    failed=$((failed + 1))
+}
+
+if [ ! -x "$haze" ]; then
+    echo "FAIL: no haze binary at $haze"
+    echo "0 passed, 1 failed"
+    exit 1
+fi
+if [ ! -d "$bad" ]; then
+    echo "FAIL: no bad-scene folder at $bad"
+    echo "0 passed, 1 failed"
+    exit 1
+fi
+
+work=$(mktemp -d "$build/malformed.XXXXXX") || exit 1
+
+# every table entry must have its scene, so a renamed file cannot silently drop out
+for name in "${!expect[@]}"; do
+    [ -f "$bad/$name" ] || fail "$name" "listed in the table but missing from $bad"
+done
+
+for scene in "$bad"/*.json; do
+    name=$(basename "$scene")
+    if [ -z "${expect[$name]+set}" ]; then
+        fail "$name" "no expectation in malformed.sh's table"
+        continue
+    fi
+    want=${expect[$name]}
+    extra=${also[$name]:-}
+    dir="$work/${name%.json}"
+    mkdir -p "$dir"
+    cp "$scene" "$dir/"
+    # data files the scenes refer to: everything in the folder that is not a scene
+    for data in "$bad"/*; do
+        case "$data" in *.json) ;; *) [ -f "$data" ] && cp "$data" "$dir/" ;; esac
+    done
+
+    "$haze" render "$dir/$name" -o "$dir/out.exr" --quiet >"$dir/stdout" 2>"$dir/stderr"
+    rc=$?
+    line=$(head -n 1 "$dir/stderr")
+    lines=$(wc -l <"$dir/stderr")
+    last=$(tail -c 1 "$dir/stderr" | od -An -c | tr -d ' ')
+
+    if [ "$rc" -ne 2 ]; then
+        fail "$name" "exit status $rc, wanted 2 (stderr: $line)"
+    elif [ "$lines" -ne 1 ] || [ "$last" != '\n' ]; then
+        fail "$name" "stderr is not exactly one line: $(tr '\n' '|' <"$dir/stderr")"
+    elif [[ "$line" != "haze: "* ]]; then
+        fail "$name" "stderr does not start with \"haze: \": $line"
+    elif [[ "$line" != *"$name"* ]]; then
+        fail "$name" "message does not name the file: $line"
+    elif [[ "$line" != *"$name$want"* ]]; then
+        fail "$name" "message lacks \"$name$want\": $line"
+    elif [[ "$line" != *"$extra"* ]]; then
+        fail "$name" "message lacks \"$extra\": $line"
+    elif [ -e "$dir/out.exr" ] || [ -e "$dir/out.exr.tmp" ] || [ -e "$dir/out.png" ]; then
+        fail "$name" "an image was left behind: $(ls "$dir" | tr '\n' ' ')"
+    else
+        passed=$((passed + 1))
+        rm -rf "$dir"
+    fi
+done
+
+echo "$passed passed, $failed failed"
+if [ "$failed" -ne 0 ]; then
+    echo "failed runs are kept in $work"
+    exit 1
+fi
+rm -rf "$work"
+exit 0
