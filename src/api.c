@@ -6,6 +6,7 @@
 #include <time.h>
 #include "accel.h"
 #include "film.h"
+#include "light.h"
 #include "render.h"
 #include "volume.h"
 
@@ -44,6 +45,7 @@ hz_status hz_scene_load(const char *path, const hz_overrides *ov, hz_scene **out
     }
     s->load_seconds = now_seconds() - t0;
     if (st == HZ_OK) st = accel_build_all(s, s->render.threads, err);
+    if (st == HZ_OK) light_prepare_selection(s, s->naggregates > 0 ? s->aggregates[0].bounds : box_empty());
     if (st == HZ_OK) st = film_create(&s->film, s->render.width, s->render.height, s->render.aovs, err);
     if (st != HZ_OK) {
         hz_scene_free(s);

@@ -14,16 +14,19 @@ static float shadow(const hz_scene *s, vec3 p, vec3 wi, float dist, int target, 
     return trk_transmittance(s, &s->aggregates[0], &sr, dist, RAY_SHADOW, g, &c->trk);
 }
 
-/* Next-event estimation at a scattering point: one light chosen uniformly. Returns the
-   phase-weighted, MIS-weighted radiance estimate (without the path throughput). */
-static vec3 direct_light(const hz_scene *s, vec3 p, vec3 wd, float g_hg, int nsamplable, rng *g,
-                         integ_counters *c) {
-    if (nsamplable == 0) return v3s(0);
-    int pick = (int)(rng_f(g) * (float)nsamplable);
-    if (pick >= nsamplable) pick = nsamplable - 1;
+/* Next-event estimation at a scattering point: one light, chosen by its selection
+   probability. Returns the phase-weighted, MIS-weighted radiance estimate (without the path
+   throughput). */
+static vec3 direct_light(const hz_scene *s, vec3 p, vec3 wd, float g_hg, rng *g, integ_counters *c) {
+    float u = rng_f(g), cum = 0;
     int li = -1;
-    for (int i = 0, k = 0; i < s->nlights; ++i)
-        if (light_samplable(&s->lights[i]) && k++ == pick) { li = i; break; }
+    for (int i = 0; i < s->nlights; ++i) {
+        if (s->lights[i].select <= 0) continue;
+        li = i;
+        cum += s->lights[i].select;
+        if (u < cum) break;
+    }
+    if (li < 0) return v3s(0);
     const light *l = &s->lights[li];
     float u1 = rng_f(g), u2 = rng_f(g);
     light_sample ls;
@@ -31,15 +34,12 @@ static vec3 direct_light(const hz_scene *s, vec3 p, vec3 wd, float g_hg, int nsa
     float ph = smp_hg_pdf(g_hg, v3_dot(wd, ls.wi));
     float T = shadow(s, p, ls.wi, ls.dist, l->type == LIGHT_SPHERE ? li : -1, g, c);
     if (T == 0) return v3s(0);
-    float sel = 1.0f / (float)nsamplable;
-    float w = ls.delta ? 1.0f : smp_power_heuristic(ls.pdf * sel, ph);
-    return v3_scale(ls.li, ph * T * w / (ls.pdf * sel));
+    float w = ls.delta ? 1.0f : smp_power_heuristic(ls.pdf * l->select, ph);
+    return v3_scale(ls.li, ph * T * w / (ls.pdf * l->select));
 }
 
 vec3 integ_radiance(const hz_scene *s, ray3 r, rng *g, integ_counters *c) {
     const aggregate *agg = &s->aggregates[0];
-    int nsamplable = 0;
-    for (int i = 0; i < s->nlights; ++i) nsamplable += light_samplable(&s->lights[i]);
     vec3 L = v3s(0), beta = v3s(1);
     int cls = RAY_CAMERA, depth = 0;
     float phase_pdf = 0; /* pdf of the last phase sample, for MIS at lights */
@@ -55,7 +55,7 @@ vec3 integ_radiance(const hz_scene *s, ray3 r, rng *g, integ_counters *c) {
             if (depth >= s->render.max_depth) break;
             beta = v3_mul(beta, v->albedo);
             if (v3_is_zero(beta)) break;
-            L = v3_add(L, v3_mul(beta, direct_light(s, p, r.d, v->anisotropy, nsamplable, g, c)));
+            L = v3_add(L, v3_mul(beta, direct_light(s, p, r.d, v->anisotropy, g, c)));
             /* Russian roulette after a few bounces, on the throughput's largest channel */
             if (depth >= 3) {
                 float q = fminf(0.95f, v3_maxc(beta));
@@ -74,24 +74,15 @@ vec3 integ_radiance(const hz_scene *s, ray3 r, rng *g, integ_counters *c) {
         /* the ray left the volumes: it sees a sphere light or the environment */
         if (light_hit >= 0) {
             const light *l = &s->lights[light_hit];
-            float w = 1.0f;
-            if (cls != RAY_CAMERA)
-                w = smp_power_heuristic(phase_pdf, light_pdf(l, r.o, r.d) / (float)nsamplable);
+            float w = cls == RAY_CAMERA ? 1.0f : smp_power_heuristic(phase_pdf, light_pdf(l, r.o, r.d) * l->select);
             L = v3_add(L, v3_mul(beta, v3_scale(l->radiance, w)));
         } else {
-            vec3 env = light_environment(s, r.d);
-            if (!v3_is_zero(env)) {
-                float w = 1.0f;
-                if (cls != RAY_CAMERA) {
-                    float lp = 0;
-                    for (int i = 0; i < s->nlights; ++i)
-                        if (s->lights[i].type == LIGHT_ENVIRONMENT) lp += light_pdf(&s->lights[i], r.o, r.d);
-                    /* every environment light has the same pdf; MIS against the one chosen */
-                    int nenv = 0;
-                    for (int i = 0; i < s->nlights; ++i) nenv += s->lights[i].type == LIGHT_ENVIRONMENT;
-                    w = smp_power_heuristic(phase_pdf, lp / (float)nenv / (float)nsamplable);
-                }
-                L = v3_add(L, v3_mul(beta, v3_scale(env, w)));
+            for (int i = 0; i < s->nlights; ++i) {
+                const light *l = &s->lights[i];
+                if (l->type != LIGHT_ENVIRONMENT) continue;
+                float w = cls == RAY_CAMERA ? 1.0f
+                                            : smp_power_heuristic(phase_pdf, light_pdf(l, r.o, r.d) * l->select);
+                L = v3_add(L, v3_mul(beta, v3_scale(light_environment(l, r.d), w)));
             }
             if (cls == RAY_CAMERA) L = v3_add(L, v3_mul(beta, light_distant_disks(s, r.d)));
         }

@@ -77,12 +77,9 @@ float light_pdf(const light *l, vec3 p, vec3 wi) {
     }
 }
 
-vec3 light_environment(const hz_scene *s, vec3 d) {
-    (void)d;
-    vec3 L = v3s(0);
-    for (int i = 0; i < s->nlights; ++i)
-        if (s->lights[i].type == LIGHT_ENVIRONMENT) L = v3_add(L, s->lights[i].radiance);
-    return L;
+vec3 light_environment(const light *l, vec3 d) {
+    (void)d; /* constant environments; maps come with the lighting work */
+    return l->radiance;
 }
 
 vec3 light_distant_disks(const hz_scene *s, vec3 d) {
@@ -117,4 +114,26 @@ int light_hit_sphere(const hz_scene *s, const ray3 *r, float tmin, float tmax, f
     }
     if (best >= 0) *t_hit = bt;
     return best;
+}
+
+void light_prepare_selection(hz_scene *s, box3 around) {
+    vec3 c = box_is_empty(around) ? v3s(0) : box_center(around);
+    double total = 0;
+    for (int i = 0; i < s->nlights; ++i) {
+        light *l = &s->lights[i];
+        float w = 0;
+        if (l->type == LIGHT_DISTANT) {
+            w = v3_lum(l->irradiance);
+        } else if (l->type == LIGHT_ENVIRONMENT) {
+            w = HZ_PI * v3_lum(l->radiance); /* irradiance of a uniform hemisphere */
+        } else if (l->type == LIGHT_SPHERE) {
+            float d2 = v3_dot(v3_sub(l->center, c), v3_sub(l->center, c));
+            float r2 = l->radius * l->radius;
+            w = HZ_PI * v3_lum(l->radiance) * (d2 > r2 ? r2 / d2 : 1.0f);
+        }
+        /* a floor keeps every light reachable, so the estimator stays unbiased */
+        l->select = light_samplable(l) ? fmaxf(w, 1e-6f) : 0.0f;
+        total += l->select;
+    }
+    for (int i = 0; i < s->nlights; ++i) s->lights[i].select = total > 0 ? (float)(s->lights[i].select / total) : 0.0f;
 }

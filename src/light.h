@@ -17,8 +17,8 @@ int light_sample_at(const light *l, vec3 p, float u1, float u2, light_sample *ou
 /* Solid-angle pdf with which light_sample_at would choose direction wi from p (0 for delta
    lights or a direction that misses the light). */
 float light_pdf(const light *l, vec3 p, vec3 wi);
-/* Radiance that a ray leaving along d sees from the environment lights. */
-vec3 light_environment(const hz_scene *s, vec3 d);
+/* Radiance that a ray leaving along d sees from environment light l. */
+vec3 light_environment(const light *l, vec3 d);
 /* Radiance of the distant lights' disks seen along d (only camera rays count these: other
    rays reach distant lights through next-event estimation alone). */
 vec3 light_distant_disks(const hz_scene *s, vec3 d);
@@ -26,5 +26,8 @@ vec3 light_distant_disks(const hz_scene *s, vec3 d);
 int light_hit_sphere(const hz_scene *s, const ray3 *r, float tmin, float tmax, float *t_hit);
 /* Whether l takes part in next-event estimation. */
 int light_samplable(const light *l);
+/* Sets every light's selection probability for next-event estimation, in proportion to a
+   rough power estimate as seen from the volumes (centre of `around`). */
+void light_prepare_selection(hz_scene *s, box3 around);
 
 #endif

@@ -82,6 +82,7 @@ typedef struct light {
     float scale;             /* environment map scale */
     xform xf;                /* environment: light-to-world */
     int has_xf;
+    float select;            /* probability that next-event estimation picks this light */
 } light;
 
 enum { MAT_DIFFUSE = 0, MAT_DIELECTRIC, MAT_CONDUCTOR, MAT_MATTE };

@@ -206,7 +206,7 @@ static hz_status copy_name(ctx *c, char *dst, const char *name) {
 /* One of names[0..n-1] (indexed by the enum value); expected lists them for the message. */
 static hz_status read_enum(ctx *c, const json_t *v, const char *noun, const char *const *names, int n,
                            const char *expected, int *out) {
-    const char *str;
+    const char *str = NULL;
     TRY(read_string(c, v, 1, &str));
     for (int i = 0; i < n; ++i)
         if (!strcmp(names[i], str)) {
@@ -463,7 +463,7 @@ static hz_status read_step(ctx *c, const json_t *v, xform *out) {
         }
         *out = xf_scale(k);
     } else if (!strcmp(key, "rotate")) {
-        float r[4];
+        float r[4] = {0};
         st = read_floats(c, arg, 4, ANY, r);
         vec3 axis = v3(r[1], r[2], r[3]);
         if (st == HZ_OK && !(v3_len(axis) > 0)) st = bad(c, "rotation axis must be non-zero");
@@ -580,7 +580,7 @@ static hz_status read_aovs(ctx *c, const json_t *v, unsigned *out) {
     if (!json_is_array(v)) return bad(c, "expected an array of AOV names, got %s", kind(v));
     *out = 0;
     for (size_t i = 0; i < json_array_size(v); ++i) {
-        int a;
+        int a = 0;
         IN_INDEX(c, i, read_enum(c, json_array_get(v, i), "AOV", names, 6, expected, &a));
         if (*out & (1u << a)) {
             enter_index(c, i);
@@ -1139,7 +1139,7 @@ static hz_status read_volume_lights(ctx *c, const json_t *a, volume *v) {
     v->lights = malloc((n ? n : 1) * sizeof *v->lights);
     if (!v->lights) return nomem(c);
     for (size_t i = 0; i < n; ++i) {
-        const char *name;
+        const char *name = NULL;
         size_t mark = enter_index(c, i);
         TRY(read_string(c, json_array_get(a, i), 0, &name));
         int l = 0;
