@@ -43,6 +43,19 @@ hz_status hz_scene_load(const char *path, const hz_overrides *ov, hz_scene **out
             hz_errorf(err, st, "%s: volumes[%d]: %s", path, i, msg);
         }
     }
+    for (int i = 0; st == HZ_OK && i < s->nvolumes; ++i) {
+        volume *v = &s->volumes[i];
+        s->any_matte |= v->matte;
+        if (v->nlights < 0) continue;
+        s->any_links = 1;
+        v->linked = calloc((size_t)(s->nlights > 0 ? s->nlights : 1), 1);
+        if (!v->linked) {
+            hz_errorf(err, HZ_ERR_NOMEM, "%s: out of memory", path);
+            st = HZ_ERR_NOMEM;
+            break;
+        }
+        for (int k = 0; k < v->nlights; ++k) v->linked[v->lights[k]] = 1;
+    }
     s->load_seconds = now_seconds() - t0;
     if (st == HZ_OK) st = accel_build_all(s, s->render.threads, err);
     if (st == HZ_OK) light_prepare_selection(s, s->naggregates > 0 ? s->aggregates[0].bounds : box_empty());
@@ -57,6 +70,10 @@ hz_status hz_scene_load(const char *path, const hz_overrides *ov, hz_scene **out
 
 void hz_scene_free(hz_scene *s) {
     if (!s) return;
+    for (int i = 0; i < s->nvolumes; ++i) {
+        free(s->volumes[i].linked);
+        s->volumes[i].linked = NULL;
+    }
     scene_free_contents(s);
     free(s);
 }

@@ -1,5 +1,5 @@
 /* integrator: unidirectional volumetric path tracing with next-event estimation, and the
-   separate alpha pass. */
+   separate alpha pass with the matte correction. */
 #ifndef HZ_INTEGRATOR_H
 #define HZ_INTEGRATOR_H
 
@@ -10,10 +10,22 @@ typedef struct integ_counters {
     uint64_t shadow_rays, indirect_rays;
 } integ_counters;
 
+/* One camera sample of the lighting pass, split the way the AOVs need it:
+   radiance = emission + direct + indirect. */
+typedef struct integ_result {
+    vec3 radiance;   /* RGB of the beauty image */
+    vec3 emission;   /* emitted light reaching the camera unscattered (volumes, lights) */
+    vec3 direct;     /* light that scattered once on its way to the camera */
+    vec3 indirect;   /* light that scattered two or more times */
+    vec3 albedo;     /* albedo at the camera ray's first real collision (0 for none) */
+    float depth;     /* distance to that collision (0 for none) */
+} integ_result;
+
 /* Radiance along a camera ray (lighting pass; it writes no alpha). */
-vec3 integ_radiance(const hz_scene *s, ray3 r, rng *g, integ_counters *c);
-/* Alpha along the same camera ray: 1 − transmittance to the first opaque hit, estimated by
-   delta tracking (a 0/1 sample) or ratio tracking, per render.alpha_estimator. */
+void integ_radiance(const hz_scene *s, ray3 r, rng *g, integ_counters *c, integ_result *out);
+/* Alpha along the same camera ray: 1 − T_n − α_m to the first opaque hit, estimated by delta
+   tracking (a 0/1 sample: 1 when the first collision belongs to a non-matte volume or an
+   opaque surface) or by ratio tracking with the matte correction, per render.alpha_estimator. */
 float integ_alpha(const hz_scene *s, ray3 r, rng *g, integ_counters *c);
 
 #endif

@@ -16,7 +16,11 @@
 
 #define TILE 16
 
+/* film channel of each AOV's first component, -1 when not requested */
+typedef struct aov_slots { int albedo, depth, emission, direct, indirect, density_evals; } aov_slots;
+
 typedef struct job {
+    aov_slots aov;
     hz_scene *s;
     film *f;
     int tiles_x, tiles_y, ntiles;
@@ -43,6 +47,7 @@ int render_default_threads(void) {
 }
 
 static int finite3(vec3 v) { return isfinite(v.x) && isfinite(v.y) && isfinite(v.z); }
+static void add3(double *d, vec3 v) { d[0] += v.x; d[1] += v.y; d[2] += v.z; }
 
 static void render_pixel(worker *w, int x, int y) {
     hz_scene *s = w->j->s;
@@ -61,10 +66,13 @@ static void render_pixel(worker *w, int x, int y) {
         float time = sh0 + (sh1 - sh0) * rng_f(&g);
         ray3 r = cam_ray(&s->cam, rp->width, rp->height, fx, fy, time);
         ++w->camera_rays;
-        vec3 L = integ_radiance(s, r, &g, &w->c);
-        if (!finite3(L)) {
+        uint64_t evals0 = w->c.trk.density_evals;
+        integ_result res;
+        integ_radiance(s, r, &g, &w->c, &res);
+        vec3 L = res.radiance;
+        if (!finite3(L) || !finite3(res.emission) || !finite3(res.direct) || !finite3(res.indirect)) {
             ++w->nonfinite;
-            L = v3s(0);
+            L = res.emission = res.direct = res.indirect = v3s(0);
         }
         float a = 0.0f;
         if (rp->alpha) {
@@ -79,6 +87,15 @@ static void render_pixel(worker *w, int x, int y) {
             }
         }
         sum[0] += L.x; sum[1] += L.y; sum[2] += L.z; sum[3] += a;
+        if (f->nchannels > FILM_RGBA) {
+            const aov_slots *ao = &w->j->aov;
+            if (ao->albedo >= 0) add3(sum + ao->albedo, res.albedo);
+            if (ao->depth >= 0) sum[ao->depth] += res.depth;
+            if (ao->emission >= 0) add3(sum + ao->emission, res.emission);
+            if (ao->direct >= 0) add3(sum + ao->direct, res.direct);
+            if (ao->indirect >= 0) add3(sum + ao->indirect, res.indirect);
+            if (ao->density_evals >= 0) sum[ao->density_evals] += (double)(w->c.trk.density_evals - evals0);
+        }
         sq[0] += (double)L.x * L.x; sq[1] += (double)L.y * L.y; sq[2] += (double)L.z * L.z;
         sq[3] += (double)a * a;
     }
@@ -115,6 +132,12 @@ hz_status render_frame(hz_scene *s, hz_progress_fn progress, void *user, hz_stat
     j.tiles_x = (rp->width + TILE - 1) / TILE;
     j.tiles_y = (rp->height + TILE - 1) / TILE;
     j.ntiles = j.tiles_x * j.tiles_y;
+    j.aov.albedo = film_channel(f, "albedo.R");
+    j.aov.depth = film_channel(f, "depth.Z");
+    j.aov.emission = film_channel(f, "emission.R");
+    j.aov.direct = film_channel(f, "direct.R");
+    j.aov.indirect = film_channel(f, "indirect.R");
+    j.aov.density_evals = film_channel(f, "density_evals.Y");
     atomic_init(&j.next_tile, 0);
     atomic_init(&j.samples_done, 0);
     worker *ws = calloc((size_t)nthreads, sizeof *ws);

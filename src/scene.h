@@ -133,7 +133,11 @@ typedef struct volume {
     int matte;
     int nlights;            /* -1 = every light */
     int *lights;            /* indices into scene lights */
+    unsigned char *linked;  /* per scene light: 1 when linked; NULL = every light (api.c) */
 } volume;
+
+/* Whether volume v takes part in light l's direct lighting and shadows. */
+static inline int vol_linked(const volume *v, int l) { return !v->linked || l < 0 || v->linked[l]; }
 
 struct hz_scene {
     char *path;             /* the scene file as given */
@@ -147,6 +151,9 @@ struct hz_scene {
     char (*aggregate_names)[HZ_NAME_MAX];
     octree_params *aggregate_octree;        /* per aggregate: render.octree with overrides */
     int nvolumes; volume *volumes;
+    int any_links;                          /* some volume has a light list */
+    int any_matte;                          /* some volume is matte */
+    struct surf_scene *surfaces;            /* Embree scene of the shapes, or NULL */
     struct film *film;
     double load_seconds, build_seconds;
     double last_render_seconds;             /* of the last hz_render */

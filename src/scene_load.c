@@ -1230,11 +1230,8 @@ static hz_status reject_unsupported(ctx *c) {
     if (s->cam.xf.n > 1) return unsupported(c, "motion blur", "camera.motion");
     for (int i = 0; i < s->nshapes; ++i) if (s->shapes[i].xf.n > 1) return unsupported(c, "motion blur", "shapes[%d].motion", i);
     for (int i = 0; i < s->nvolumes; ++i) if (s->volumes[i].xf.n > 1) return unsupported(c, "motion blur", "volumes[%d].motion", i);
-    for (int i = 0; i < s->nvolumes; ++i) if (s->volumes[i].matte) return unsupported(c, "a matte volume", "volumes[%d].matte", i);
-    for (int i = 0; i < s->nvolumes; ++i) if (s->volumes[i].nlights >= 0) return unsupported(c, "light linking", "volumes[%d].lights", i);
     if (s->render.octree.space == SPACE_CAMERA) return unsupported(c, "a camera-space octree", "render.octree.space");
     for (int i = 0; i < s->naggregates; ++i) if (s->aggregate_octree[i].space == SPACE_CAMERA) return unsupported(c, "a camera-space octree", "aggregates.%s.octree.space", s->aggregate_names[i]);
-    if (s->render.aovs) return unsupported(c, "AOV output", "render.aovs");
     for (int i = 0; i < s->nlights; ++i) if (s->lights[i].type == LIGHT_QUAD) return unsupported(c, "the quad light type", "lights[%d].type", i);
     for (int i = 0; i < s->nlights; ++i) if (s->lights[i].map) return unsupported(c, "an environment map", "lights[%d].map", i);
     return HZ_OK;

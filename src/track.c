@@ -2,12 +2,12 @@
 #include "track.h"
 #include "volume.h"
 
-float trk_extinction(const hz_scene *s, const seg *sg, vec3 p, int cls, trk_counters *c) {
+float trk_extinction(const hz_scene *s, const seg *sg, vec3 p, int cls, int light, trk_counters *c) {
     float sum = 0;
     unsigned bit = 1u << cls;
     for (uint32_t i = 0; i < sg->nvols; ++i) {
         const volume *v = &s->volumes[sg->vols[i]];
-        if (v->visibility & bit) sum += vol_extinction(v, p, &c->density_evals);
+        if ((v->visibility & bit) && vol_linked(v, light)) sum += vol_extinction(v, p, &c->density_evals);
     }
     return sum;
 }
@@ -50,8 +50,9 @@ int trk_free_flight(const hz_scene *s, const aggregate *a, const ray3 *r, float 
     return 0;
 }
 
-float trk_transmittance(const hz_scene *s, const aggregate *a, const ray3 *r, float tmax, int cls, rng *g,
-                        trk_counters *c) {
+float trk_transmittance(const hz_scene *s, const aggregate *a, const ray3 *r, float tmax, int cls, int light,
+                        rng *g, trk_counters *c) {
+    int links = light >= 0 && s->any_links;
     walker w;
     w.include_empty = 0;
     walk_begin(&w, a, r, 0.0f, tmax, cls);
@@ -60,7 +61,7 @@ float trk_transmittance(const hz_scene *s, const aggregate *a, const ray3 *r, fl
     while (walk_next(&w, &sg)) {
         ++c->segments;
         if (!(sg.maj > 0)) continue;
-        float minor = sg.min > 0 ? sg.min : 0.0f;
+        float minor = sg.min > 0 && !links ? sg.min : 0.0f;
         T *= expf(-minor * (sg.t1 - sg.t0));
         float rate = sg.maj - minor;
         if (rate > 1e-6f * sg.maj) {
@@ -68,7 +69,7 @@ float trk_transmittance(const hz_scene *s, const aggregate *a, const ray3 *r, fl
             for (;;) {
                 t += exp_step(g, rate);
                 if (t >= sg.t1) break;
-                float sigma = trk_extinction(s, &sg, ray_at(r, t), cls, c);
+                float sigma = trk_extinction(s, &sg, ray_at(r, t), cls, light, c);
                 T *= 1.0f - (sigma - minor) / rate;
                 ++c->null_collisions;
             }
@@ -81,4 +82,37 @@ float trk_transmittance(const hz_scene *s, const aggregate *a, const ray3 *r, fl
         }
     }
     return T;
+}
+
+void trk_alpha_ratio(const hz_scene *s, const aggregate *a, const ray3 *r, float tmax, rng *g, trk_counters *c,
+                     float *T_out, float *matte_out) {
+    walker w;
+    w.include_empty = 0;
+    walk_begin(&w, a, r, 0.0f, tmax, RAY_CAMERA);
+    seg sg;
+    float T = 1.0f, am = 0.0f;
+    const unsigned bit = VIS_CAMERA;
+    while (walk_next(&w, &sg)) {
+        ++c->segments;
+        if (!(sg.maj > 0)) continue;
+        float t = sg.t0;
+        for (;;) {
+            t += exp_step(g, sg.maj);
+            if (t >= sg.t1) break;
+            vec3 p = ray_at(r, t);
+            float sigma = 0, sigma_m = 0;
+            for (uint32_t i = 0; i < sg.nvols; ++i) {
+                const volume *v = &s->volumes[sg.vols[i]];
+                if (!(v->visibility & bit)) continue;
+                float e = vol_extinction(v, p, &c->density_evals);
+                sigma += e;
+                if (v->matte) sigma_m += e;
+            }
+            ++c->null_collisions;
+            am += sigma_m / sg.maj * T;
+            T *= 1.0f - sigma / sg.maj;
+        }
+    }
+    *T_out = T;
+    *matte_out = am;
 }

@@ -18,11 +18,20 @@ int trk_free_flight(const hz_scene *s, const aggregate *a, const ray3 *r, float 
                     trk_counters *c, float *t_hit, int *vol_hit);
 
 /* Transmittance estimate along r over (0, tmax): residual ratio tracking with the segment
-   minorant as control variate (plain ratio tracking where the minorant is 0). */
-float trk_transmittance(const hz_scene *s, const aggregate *a, const ray3 *r, float tmax, int cls, rng *g,
-                        trk_counters *c);
+   minorant as control variate (plain ratio tracking where the minorant is 0). With light >= 0
+   the ray is a shadow ray toward that light, and volumes not linked to it are null matter;
+   then a minorant is no longer a bound of what is summed, so those segments use plain ratio
+   tracking. */
+float trk_transmittance(const hz_scene *s, const aggregate *a, const ray3 *r, float tmax, int cls, int light,
+                        rng *g, trk_counters *c);
 
-/* Summed extinction at p of the segment's volumes visible to cls. */
-float trk_extinction(const hz_scene *s, const seg *sg, vec3 p, int cls, trk_counters *c);
+/* Summed extinction at p of the segment's volumes visible to cls (and linked to light, if
+   light >= 0). */
+float trk_extinction(const hz_scene *s, const seg *sg, vec3 p, int cls, int light, trk_counters *c);
+
+/* Alpha by ratio tracking with the matte correction (DESIGN.md): over (0, tmax), T_k =
+   T_(k−1)·(1 − σt/σ̄) and α_m += (σm/σ̄)·T_(k−1); returns T in *T_out and α_m in *matte_out. */
+void trk_alpha_ratio(const hz_scene *s, const aggregate *a, const ray3 *r, float tmax, rng *g, trk_counters *c,
+                     float *T_out, float *matte_out);
 
 #endif

@@ -343,9 +343,6 @@ static void test_unsupported(void) {
     write_file(nvdb, "x", 1);
     snprintf(json, sizeof json, HEAD "\"volumes\": [{\"density\": {\"type\": \"nanovdb\", \"file\": \"%s\"}}]}", nvdb);
     expect_error("nanovdb", json, HZ_ERR_UNSUPPORTED, "volumes[0].density.type: the nanovdb density type is not supported yet");
-    expect_error("matte", HEAD "\"volumes\": [" CONST_VOLUME ", {\"matte\": true, \"density\": {\"type\": \"constant\", \"bounds\": " BOX "}}]}",
-                 HZ_ERR_UNSUPPORTED, "volumes[1].matte: a matte volume is not supported yet");
-    expect_error("aovs", HEAD "\"render\": {\"aovs\": [\"depth\"]}}", HZ_ERR_UNSUPPORTED, "render.aovs: AOV output");
     expect_error("space", HEAD "\"render\": {\"octree\": {\"space\": \"camera\"}}}", HZ_ERR_UNSUPPORTED,
                  "render.octree.space: a camera-space octree");
     expect_error("quad", HEAD "\"lights\": [{\"type\": \"quad\", \"corner\": [0,0,0], \"edge_u\": [1,0,0], \"edge_v\": [0,1,0]}]}",
