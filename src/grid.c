@@ -1,15 +1,388 @@
-/* grid: placeholder until the grid baseline lands. */
+/* grid: build of the uniform majorant grid baseline (per-cell class ranges and de-duplicated
+   volume lists) and its Amanatides-Woo DDA walk, one segment per cell. */
+#include <math.h>
+#include <pthread.h>
+#include <stdatomic.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
 #include "accel.h"
-hz_status grid_build(grid_accel *t, const hz_scene *s, const aggregate *a, int resolution, int threads,
-                    hz_error *err) {
-    (void)t; (void)a; (void)resolution; (void)threads;
-    hz_errorf(err, HZ_ERR_UNSUPPORTED, "%s: render.accel: \"grid\" is not supported yet", s->path);
-    return HZ_ERR_UNSUPPORTED;
+#include "volume.h"
+
+static inline float comp(vec3 v, int k) { return k == 0 ? v.x : (k == 1 ? v.y : v.z); }
+
+/* Boundary i (0..res) of axis k. Build, walk and point location all use it, so that a cell's
+   t-range in the walk is computed from the very planes its bounds were computed over. */
+static inline float plane(const grid_accel *g, int k, int i) {
+    float lo = comp(g->bounds.lo, k), hi = comp(g->bounds.hi, k);
+    if (i >= g->res) return hi;
+    return lo + (hi - lo) * ((float)i / (float)g->res);
 }
-void grid_free(grid_accel *t) { (void)t; }
-void grid_walk_begin(grid_walk *w, const grid_accel *t, const ray3 *r, float tmin, float tmax, int cls,
-                    int include_empty) {
-    (void)t; (void)r; (void)tmin; (void)tmax; (void)cls; (void)include_empty;
+
+/* The cell of axis k whose [plane(i), plane(i + 1)) holds x, clamped to the grid. */
+static int cell_of(const grid_accel *g, int k, float x) {
+    float lo = comp(g->bounds.lo, k), ext = comp(g->bounds.hi, k) - lo;
+    float f = ext > 0 ? (x - lo) / ext * (float)g->res : 0.0f;
+    int i = f >= 0 ? (f < (float)g->res ? (int)f : g->res - 1) : 0;
+    while (i > 0 && x < plane(g, k, i)) --i;
+    while (i < g->res - 1 && x >= plane(g, k, i + 1)) ++i;
+    return i;
+}
+
+static box3 cell_box(const grid_accel *g, int i, int j, int k) {
+    box3 b;
+    b.lo = v3(plane(g, 0, i), plane(g, 1, j), plane(g, 2, k));
+    b.hi = v3(plane(g, 0, i + 1), plane(g, 1, j + 1), plane(g, 2, k + 1));
+    return b;
+}
+
+static float round_up(double x) {
+    float f = (float)x;
+    return (double)f < x ? nextafterf(f, INFINITY) : f;
+}
+static float round_down(double x) {
+    float f = (float)x;
+    return (double)f > x ? nextafterf(f, -INFINITY) : f;
+}
+
+/* ---------------------------------------------------------------- list pool */
+
+typedef struct pool { uint32_t *v; size_t n, cap; } pool;
+typedef struct intern_tab { uint32_t *slot; size_t cap, used; } intern_tab; /* slot: offset + 1 */
+
+static int pool_reserve(pool *p, size_t extra) {
+    if (p->n + extra <= p->cap) return 1;
+    size_t cap = p->cap ? p->cap : 256;
+    while (cap < p->n + extra) cap *= 2;
+    uint32_t *v = realloc(p->v, cap * sizeof *v);
+    if (!v) return 0;
+    p->v = v;
+    p->cap = cap;
+    return 1;
+}
+
+static uint64_t list_hash(const uint32_t *v, uint32_t n) {
+    uint64_t h = 1469598103934665603ULL ^ n;
+    for (uint32_t i = 0; i < n; ++i) {
+        h ^= v[i];
+        h *= 1099511628211ULL;
+    }
+    return h ^ (h >> 29);
+}
+
+static int tab_grow(intern_tab *tab, const pool *p) {
+    size_t cap = tab->cap ? tab->cap * 2 : 1024;
+    uint32_t *slot = calloc(cap, sizeof *slot);
+    if (!slot) return 0;
+    for (size_t i = 0; i < tab->cap; ++i) {
+        uint32_t s = tab->slot[i];
+        if (!s) continue;
+        const uint32_t *l = p->v + (s - 1);
+        size_t h = (size_t)list_hash(l + 1, l[0]) & (cap - 1);
+        while (slot[h]) h = (h + 1) & (cap - 1);
+        slot[h] = s;
+    }
+    free(tab->slot);
+    tab->slot = slot;
+    tab->cap = cap;
+    return 1;
+}
+
+/* Pool offset of the list v[0..n), appended when new; UINT32_MAX when out of memory. */
+static uint32_t intern_list(intern_tab *tab, pool *p, const uint32_t *v, uint32_t n, uint32_t *distinct) {
+    if (n == 0) return 0;
+    if ((tab->used + 1) * 2 > tab->cap && !tab_grow(tab, p)) return UINT32_MAX;
+    size_t h = (size_t)list_hash(v, n) & (tab->cap - 1);
+    while (tab->slot[h]) {
+        const uint32_t *l = p->v + (tab->slot[h] - 1);
+        if (l[0] == n && memcmp(l + 1, v, n * sizeof *v) == 0) return tab->slot[h] - 1;
+        h = (h + 1) & (tab->cap - 1);
+    }
+    if (p->n + n + 1 >= UINT32_MAX || !pool_reserve(p, (size_t)n + 1)) return UINT32_MAX;
+    uint32_t off = (uint32_t)p->n;
+    p->v[p->n++] = n;
+    memcpy(p->v + p->n, v, n * sizeof *v);
+    p->n += n;
+    tab->slot[h] = off + 1;
+    ++tab->used;
+    ++*distinct;
+    return off;
+}
+
+/* ---------------------------------------------------------------- build */
+
+typedef struct build_ctx {
+    const hz_scene *s;
+    grid_accel *g;
+    const size_t *start;  /* CSR: candidates of cell c are cand[start[c] .. start[c + 1]) */
+    uint32_t *cand;       /* filtered in place to the volumes that may be non-zero */
+    uint32_t *count;      /* per cell, after filtering */
+    atomic_size_t next;
+} build_ctx;
+
+enum { CHUNK = 256 };
+
+static void eval_cell(build_ctx *x, size_t c) {
+    const grid_accel *g = x->g;
+    int r = g->res;
+    int i = (int)(c % (size_t)r), j = (int)(c / (size_t)r % (size_t)r), k = (int)(c / ((size_t)r * r));
+    box3 b = cell_box(g, i, j, k);
+    double lo[RAY_CLASSES] = {0}, hi[RAY_CLASSES] = {0};
+    uint32_t *list = x->cand + x->start[c];
+    size_t n = x->start[c + 1] - x->start[c], kept = 0;
+    for (size_t q = 0; q < n; ++q) {
+        const volume *v = &x->s->volumes[list[q]];
+        if (!box_overlaps(v->world_bounds, b)) continue;
+        float vl, vh;
+        vol_range_world(v, b, &vl, &vh);
+        if (!(vh > 0)) continue; /* provably 0 here: listing it would only cost evaluations */
+        list[kept++] = list[q];
+        for (int cl = 0; cl < RAY_CLASSES; ++cl)
+            if (v->visibility & (1u << cl)) {
+                lo[cl] += vl > 0 ? vl : 0;
+                hi[cl] += vh;
+            }
+    }
+    int any = 0;
+    for (int cl = 0; cl < RAY_CLASSES; ++cl) {
+        x->g->range[cl][c].min = round_down(lo[cl]);
+        x->g->range[cl][c].max = round_up(hi[cl]);
+        any |= hi[cl] > 0;
+    }
+    x->count[c] = any ? (uint32_t)kept : 0;
+}
+
+static void *worker(void *p) {
+    build_ctx *x = p;
+    for (;;) {
+        size_t c0 = atomic_fetch_add(&x->next, (size_t)CHUNK);
+        if (c0 >= x->g->ncells) return NULL;
+        size_t c1 = c0 + CHUNK < x->g->ncells ? c0 + CHUNK : x->g->ncells;
+        for (size_t c = c0; c < c1; ++c) eval_cell(x, c);
+    }
+}
+
+hz_status grid_build(grid_accel *g, const hz_scene *s, const aggregate *a, int resolution, int threads,
+                     hz_error *err) {
+    memset(g, 0, sizeof *g);
+    g->bounds = a->bounds;
+    g->res = resolution < 1 ? 1 : (resolution > GRID_MAX_RES ? GRID_MAX_RES : resolution);
+    size_t r = (size_t)g->res, nc = r * r * r;
+    g->ncells = (uint32_t)nc;
+    int nthreads = threads > 0 ? threads : (int)sysconf(_SC_NPROCESSORS_ONLN);
+    if (nthreads < 1) nthreads = 1;
+    if (nthreads > 64) nthreads = 64;
+
+    hz_status st = HZ_OK;
+    pool pl = {0};
+    intern_tab tab = {0};
+    size_t *start = calloc(nc + 1, sizeof *start);
+    uint32_t *count = calloc(nc, sizeof *count), *cand = NULL;
+    for (int c = 0; c < RAY_CLASSES; ++c) g->range[c] = malloc(nc * sizeof *g->range[c]);
+    g->link = malloc(nc * sizeof *g->link);
+    if (!start || !count || !g->range[0] || !g->range[1] || !g->range[2] || !g->link) goto nomem;
+
+    /* candidates per cell: each volume goes to the cells its bounds reach, widened by one
+       cell against rounding; the exact overlap test comes with the ranges */
+    for (int pass = 0; pass < 2; ++pass) {
+        for (int m = 0; m < a->nvolumes; ++m) {
+            const volume *v = &s->volumes[a->volumes[m]];
+            int i0[3], i1[3];
+            for (int k = 0; k < 3; ++k) {
+                i0[k] = cell_of(g, k, comp(v->world_bounds.lo, k)) - 1;
+                i1[k] = cell_of(g, k, comp(v->world_bounds.hi, k)) + 1;
+                if (i0[k] < 0) i0[k] = 0;
+                if (i1[k] > g->res - 1) i1[k] = g->res - 1;
+            }
+            for (int k = i0[2]; k <= i1[2]; ++k)
+                for (int j = i0[1]; j <= i1[1]; ++j)
+                    for (int i = i0[0]; i <= i1[0]; ++i) {
+                        size_t c = ((size_t)k * r + (size_t)j) * r + (size_t)i;
+                        if (pass == 0) ++start[c + 1];
+                        else cand[start[c] + count[c]++] = a->volumes[m];
+                    }
+        }
+        if (pass == 0) {
+            for (size_t c = 0; c < nc; ++c) start[c + 1] += start[c];
+            cand = malloc((start[nc] ? start[nc] : 1) * sizeof *cand);
+            if (!cand) goto nomem;
+        }
+    }
+
+    build_ctx x;
+    x.s = s;
+    x.g = g;
+    x.start = start;
+    x.cand = cand;
+    x.count = count;
+    atomic_init(&x.next, 0);
+    pthread_t th[64];
+    int started = 0;
+    for (int k = 1; k < nthreads && (size_t)k * CHUNK < nc; ++k) {
+        if (pthread_create(&th[k], NULL, worker, &x) != 0) break;
+        started = k;
+    }
+    worker(&x);
+    for (int k = 1; k <= started; ++k) pthread_join(th[k], NULL);
+
+    /* serial interning in cell order: offsets do not depend on the thread count */
+    if (!pool_reserve(&pl, 1)) goto nomem;
+    pl.v[pl.n++] = 0; /* offset 0: the empty list */
+    g->distinct_lists = 1;
+    for (size_t c = 0; c < nc; ++c) {
+        uint32_t off = intern_list(&tab, &pl, cand + start[c], count[c], &g->distinct_lists);
+        if (off == UINT32_MAX) goto nomem;
+        g->link[c] = off;
+    }
+    {
+        uint32_t *v = realloc(pl.v, pl.n * sizeof *v);
+        g->lists = v ? v : pl.v;
+        g->nlist_words = pl.n;
+        pl.v = NULL;
+    }
+    g->built = 1;
+    goto done;
+
+nomem:
+    st = HZ_ERR_NOMEM;
+    hz_errorf(err, st, "%s: aggregate \"%s\": out of memory building a %d^3 majorant grid",
+              s->path ? s->path : "scene", a->name, g->res);
+    free(pl.v);
+    grid_free(g);
+done:
+    free(start);
+    free(count);
+    free(cand);
+    free(tab.slot);
+    return st;
+}
+
+void grid_free(grid_accel *g) {
+    for (int c = 0; c < RAY_CLASSES; ++c) free(g->range[c]);
+    free(g->link);
+    free(g->lists);
+    memset(g, 0, sizeof *g);
+}
+
+/* ---------------------------------------------------------------- DDA walk */
+
+static inline float t_of(const grid_walk *w, int k, float x) { return (x - w->o[k]) * w->inv[k]; }
+
+void grid_walk_begin(grid_walk *w, const grid_accel *g, const ray3 *r, float tmin, float tmax, int cls,
+                     int include_empty) {
     w->done = 1;
+    w->cls = cls;
+    w->include_empty = include_empty;
+    if (!g->built || cls < 0 || cls >= RAY_CLASSES) return;
+    float o[3] = {r->o.x, r->o.y, r->o.z}, d[3] = {r->d.x, r->d.y, r->d.z};
+    float ta = tmin, tb = tmax;
+    for (int k = 0; k < 3; ++k) {
+        float inv = 1.0f / d[k];
+        w->o[k] = o[k];
+        w->flat[k] = (uint8_t)!isfinite(inv);
+        w->inv[k] = w->flat[k] ? 0.0f : inv;
+        float lo = plane(g, k, 0), hi = plane(g, k, g->res);
+        if (w->flat[k]) {
+            if (!(o[k] >= lo && o[k] <= hi)) return;
+            continue;
+        }
+        float t0 = t_of(w, k, lo), t1 = t_of(w, k, hi);
+        if (d[k] < 0) {
+            float x = t0;
+            t0 = t1;
+            t1 = x;
+        }
+        ta = fmaxf(ta, t0);
+        tb = fminf(tb, t1);
+    }
+    if (!(ta < tb)) return;
+    for (int k = 0; k < 3; ++k) {
+        if (w->flat[k]) {
+            w->cell[k] = cell_of(g, k, o[k]);
+            w->step[k] = 0;
+            w->tnext[k] = INFINITY;
+            continue;
+        }
+        int i = cell_of(g, k, o[k] + d[k] * ta);
+        /* settle the entry cell on the planes' own t values, so rounding in the entry point
+           can neither skip a cell nor repeat one */
+        if (d[k] > 0) {
+            while (i < g->res - 1 && t_of(w, k, plane(g, k, i + 1)) <= ta) ++i;
+            while (i > 0 && t_of(w, k, plane(g, k, i)) > ta) --i;
+            w->step[k] = 1;
+            w->tnext[k] = t_of(w, k, plane(g, k, i + 1));
+        } else {
+            while (i > 0 && t_of(w, k, plane(g, k, i)) <= ta) --i;
+            while (i < g->res - 1 && t_of(w, k, plane(g, k, i + 1)) > ta) ++i;
+            w->step[k] = -1;
+            w->tnext[k] = t_of(w, k, plane(g, k, i));
+        }
+        w->cell[k] = i;
+    }
+    w->t = ta;
+    w->tend = tb;
+    w->done = 0;
 }
-int grid_walk_next(grid_walk *w, const grid_accel *t, seg *s) { (void)w; (void)t; (void)s; return 0; }
+
+int grid_walk_next(grid_walk *w, const grid_accel *g, seg *s) {
+    while (!w->done) {
+        int k = w->tnext[0] <= w->tnext[1] ? (w->tnext[0] <= w->tnext[2] ? 0 : 2)
+                                           : (w->tnext[1] <= w->tnext[2] ? 1 : 2);
+        float t0 = w->t, t1 = w->tnext[k] < w->tend ? w->tnext[k] : w->tend; /* no NaN here: no fminf call */
+        size_t c = ((size_t)w->cell[2] * (size_t)g->res + (size_t)w->cell[1]) * (size_t)g->res + (size_t)w->cell[0];
+        if (!(w->tnext[k] < w->tend)) {
+            w->done = 1;
+        } else {
+            int i = w->cell[k] + w->step[k];
+            if (i < 0 || i >= g->res) {
+                w->done = 1; /* the boundary plane's t is >= tend, so this is rounding's edge */
+            } else {
+                w->cell[k] = i;
+                w->tnext[k] = t_of(w, k, plane(g, k, w->step[k] > 0 ? i + 1 : i));
+            }
+        }
+        if (t1 > w->t) w->t = t1;
+        if (!(t1 > t0)) continue; /* two planes crossed at once: a zero-length cell */
+        grid_range rg = g->range[w->cls][c];
+        if (!(rg.max > 0) && !w->include_empty) continue;
+        const uint32_t *l = g->lists + g->link[c];
+        s->t0 = t0;
+        s->t1 = t1;
+        s->maj = rg.max > 0 ? rg.max : 0;
+        s->min = rg.max > 0 ? rg.min : 0;
+        s->nvols = rg.max > 0 ? l[0] : 0;
+        s->vols = l + 1;
+        return 1;
+    }
+    return 0;
+}
+
+/* ---------------------------------------------------------------- queries */
+
+uint32_t grid_locate(const grid_accel *g, vec3 p, box3 *box) {
+    if (!g->built || !box_inside(g->bounds, p)) return UINT32_MAX;
+    int i = cell_of(g, 0, p.x), j = cell_of(g, 1, p.y), k = cell_of(g, 2, p.z);
+    if (box) *box = cell_box(g, i, j, k);
+    return (uint32_t)(((size_t)k * (size_t)g->res + (size_t)j) * (size_t)g->res + (size_t)i);
+}
+
+const uint32_t *grid_cell_list(const grid_accel *g, uint32_t cell, uint32_t *n) {
+    const uint32_t *l = g->lists + g->link[cell];
+    *n = l[0];
+    return l + 1;
+}
+
+void grid_info(const grid_accel *g, grid_stats *out) {
+    memset(out, 0, sizeof *out);
+    if (!g->built) return;
+    out->cells = g->ncells;
+    out->distinct_lists = g->distinct_lists;
+    out->bytes = (size_t)g->ncells * GRID_BYTES_PER_CELL + g->nlist_words * sizeof(uint32_t);
+    double vols = 0;
+    for (uint32_t c = 0; c < g->ncells; ++c) {
+        uint32_t n = g->lists[g->link[c]];
+        out->empty_cells += n == 0;
+        vols += n;
+    }
+    out->mean_volumes_per_cell = g->ncells ? vols / g->ncells : 0;
+}

@@ -1,15 +1,644 @@
-/* octree: placeholder until the octree lands (the scene loader rejects accel "octree"). */
+/* octree: build of the implicit aggregate octree (level by level, in parallel, with
+   de-duplicated leaf lists), its ray-order walk, point location and statistics. */
+#include <math.h>
+#include <pthread.h>
+#include <stdatomic.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
 #include "accel.h"
+#include "volume.h"
+
+/* ---------------------------------------------------------------- shared geometry */
+
+/* The one place a split plane is computed: build, walk and point location all call it, so a
+   node's box in the walk is bit for bit the box its bounds were computed over. */
+static inline float mid_of(float lo, float hi) { return 0.5f * (lo + hi); }
+
+static inline float comp(vec3 v, int k) { return k == 0 ? v.x : (k == 1 ? v.y : v.z); }
+
+static box3 child_box(box3 b, int octant) {
+    vec3 m = v3(mid_of(b.lo.x, b.hi.x), mid_of(b.lo.y, b.hi.y), mid_of(b.lo.z, b.hi.z));
+    box3 c;
+    c.lo.x = (octant & 1) ? m.x : b.lo.x;
+    c.hi.x = (octant & 1) ? b.hi.x : m.x;
+    c.lo.y = (octant & 2) ? m.y : b.lo.y;
+    c.hi.y = (octant & 2) ? b.hi.y : m.y;
+    c.lo.z = (octant & 4) ? m.z : b.lo.z;
+    c.hi.z = (octant & 4) ? b.hi.z : m.z;
+    return c;
+}
+
+/* Sums are accumulated in double and rounded outward, so that a stored majorant is never
+   below the float sum a tracker could compute at a point (and a minorant never above). */
+static float round_up(double x) {
+    float f = (float)x;
+    return (double)f < x ? nextafterf(f, INFINITY) : f;
+}
+static float round_down(double x) {
+    float f = (float)x;
+    return (double)f > x ? nextafterf(f, -INFINITY) : f;
+}
+
+double oct_split_measure(const oct_tree *t, uint32_t node, box3 box) {
+    double w = 0;
+    /* Largest over the classes: the node is shared by every class that walks it, and a leaf
+       is only good when each class's null-collision depth (max - min)·diag is below T; a
+       class seeing less (say, shadow rays with a volume hidden from them) then gets a finer
+       subdivision than it needs, which costs it segments but never evaluations. */
+    for (int c = 0; c < RAY_CLASSES; ++c) {
+        double d = (double)t->range[c][node].max - (double)t->range[c][node].min;
+        if (d > w) w = d;
+    }
+    double span = ((double)t->span[node][1] - (double)t->span[node][0]) / 255.0;
+    if (span < 0) span = 0;
+    return w * (double)box_diag(box) * span;
+}
+
+/* ---------------------------------------------------------------- growable buffers */
+
+typedef struct ubuf { uint32_t *v; size_t n, cap; } ubuf;
+
+static int ubuf_reserve(ubuf *b, size_t extra) {
+    if (b->n + extra <= b->cap) return 1;
+    size_t cap = b->cap ? b->cap : 256;
+    while (cap < b->n + extra) cap *= 2;
+    uint32_t *v = realloc(b->v, cap * sizeof *v);
+    if (!v) return 0;
+    b->v = v;
+    b->cap = cap;
+    return 1;
+}
+
+/* ---------------------------------------------------------------- list pool */
+
+/* Open-addressing table from list content to pool offset: leaves of one region often see the
+   same handful of volumes, so identical lists are stored once. */
+typedef struct intern_tab { uint32_t *slot; size_t cap, used; } intern_tab; /* slot: offset + 1 */
+
+static uint64_t list_hash(const uint32_t *v, uint32_t n) {
+    uint64_t h = 1469598103934665603ULL ^ n;
+    for (uint32_t i = 0; i < n; ++i) {
+        h ^= v[i];
+        h *= 1099511628211ULL;
+    }
+    return h ^ (h >> 29);
+}
+
+static int tab_grow(intern_tab *tab, const ubuf *pool) {
+    size_t cap = tab->cap ? tab->cap * 2 : 1024;
+    uint32_t *slot = calloc(cap, sizeof *slot);
+    if (!slot) return 0;
+    for (size_t i = 0; i < tab->cap; ++i) {
+        uint32_t s = tab->slot[i];
+        if (!s) continue;
+        const uint32_t *l = pool->v + (s - 1);
+        size_t h = (size_t)list_hash(l + 1, l[0]) & (cap - 1);
+        while (slot[h]) h = (h + 1) & (cap - 1);
+        slot[h] = s;
+    }
+    free(tab->slot);
+    tab->slot = slot;
+    tab->cap = cap;
+    return 1;
+}
+
+/* Pool offset of the list v[0..n), appending it when new; UINT32_MAX when out of memory or
+   past what a 31-bit link can address. */
+static uint32_t intern_list(intern_tab *tab, ubuf *pool, const uint32_t *v, uint32_t n, uint32_t *distinct) {
+    if (n == 0) return 0; /* the pool starts with the empty list */
+    if ((tab->used + 1) * 2 > tab->cap && !tab_grow(tab, pool)) return UINT32_MAX;
+    size_t h = (size_t)list_hash(v, n) & (tab->cap - 1);
+    while (tab->slot[h]) {
+        const uint32_t *l = pool->v + (tab->slot[h] - 1);
+        if (l[0] == n && memcmp(l + 1, v, n * sizeof *v) == 0) return tab->slot[h] - 1;
+        h = (h + 1) & (tab->cap - 1);
+    }
+    if (pool->n + n + 1 >= OCT_LEAF || !ubuf_reserve(pool, (size_t)n + 1)) return UINT32_MAX;
+    uint32_t off = (uint32_t)pool->n;
+    pool->v[pool->n++] = n;
+    memcpy(pool->v + pool->n, v, n * sizeof *v);
+    pool->n += n;
+    tab->slot[h] = off + 1;
+    ++tab->used;
+    ++*distinct;
+    return off;
+}
+
+/* ---------------------------------------------------------------- level build */
+
+/* A node of the level being evaluated: its box and the candidates its parent passed down. */
+typedef struct lvl_node { box3 box; const uint32_t *cand; uint32_t ncand; } lvl_node;
+/* What evaluating it produced: its overlap list (in thread buffer buf) and the decision. */
+typedef struct lvl_out { size_t off; uint32_t n; uint16_t buf; uint8_t split; } lvl_out;
+
+typedef struct build_ctx {
+    const hz_scene *s;
+    oct_tree *t;
+    const lvl_node *in;
+    lvl_out *out;
+    size_t n;                 /* nodes in the level */
+    uint32_t base;            /* index of its first node */
+    ubuf *bufs;               /* one per thread, this level's lists */
+    double threshold;
+    int depth, max_depth;
+    atomic_size_t next;       /* next node to hand out */
+    atomic_int failed;
+} build_ctx;
+
+enum { CHUNK = 32 };
+
+static int eval_node(build_ctx *x, int tid, size_t i) {
+    const lvl_node *nd = &x->in[i];
+    const hz_scene *s = x->s;
+    oct_tree *t = x->t;
+    ubuf *b = &x->bufs[tid];
+    if (!ubuf_reserve(b, nd->ncand)) return 0;
+    size_t off = b->n;
+    double lo[RAY_CLASSES] = {0}, hi[RAY_CLASSES] = {0};
+    for (uint32_t k = 0; k < nd->ncand; ++k) {
+        uint32_t vi = nd->cand[k];
+        const volume *v = &s->volumes[vi];
+        if (!box_overlaps(v->world_bounds, nd->box)) continue;
+        float vl, vh;
+        vol_range_world(v, nd->box, &vl, &vh);
+        /* a volume that is provably 0 over the node would only cost the tracker evaluations
+           that read 0 (and the segment contract lists volumes that may be non-zero) */
+        if (!(vh > 0)) continue;
+        b->v[b->n++] = vi;
+        for (int c = 0; c < RAY_CLASSES; ++c)
+            if (v->visibility & (1u << c)) {
+                lo[c] += vl > 0 ? vl : 0;
+                hi[c] += vh;
+            }
+    }
+    uint32_t node = x->base + (uint32_t)i;
+    int any = 0;
+    for (int c = 0; c < RAY_CLASSES; ++c) {
+        t->range[c][node].min = round_down(lo[c]);
+        t->range[c][node].max = round_up(hi[c]);
+        any |= hi[c] > 0;
+    }
+    /* the whole shutter until the motion work fills the spans in */
+    t->span[node][0] = 0;
+    t->span[node][1] = 255;
+    lvl_out *o = &x->out[i];
+    o->buf = (uint16_t)tid;
+    o->off = off;
+    if (!any) {
+        b->n = off; /* nothing any class sees: an empty leaf */
+        o->n = 0;
+        o->split = 0;
+        return 1;
+    }
+    o->n = (uint32_t)(b->n - off);
+    o->split = x->depth < x->max_depth && oct_split_measure(t, node, nd->box) > x->threshold;
+    return 1;
+}
+
+static void run_chunks(build_ctx *x, int tid) {
+    for (;;) {
+        if (atomic_load(&x->failed)) return;
+        size_t i0 = atomic_fetch_add(&x->next, (size_t)CHUNK);
+        if (i0 >= x->n) return;
+        size_t i1 = i0 + CHUNK < x->n ? i0 + CHUNK : x->n;
+        for (size_t i = i0; i < i1; ++i)
+            if (!eval_node(x, tid, i)) {
+                atomic_store(&x->failed, 1);
+                return;
+            }
+    }
+}
+
+typedef struct worker_arg { build_ctx *x; int tid; } worker_arg;
+
+static void *worker(void *p) {
+    worker_arg *w = p;
+    run_chunks(w->x, w->tid);
+    return NULL;
+}
+
+/* Evaluates every node of the level. Each node's result depends only on its own inputs and
+   is written to its own slot, so the tree is the same whatever the thread count. */
+static int eval_level(build_ctx *x, int nthreads) {
+    atomic_init(&x->next, 0);
+    atomic_init(&x->failed, 0);
+    int want = nthreads;
+    if ((size_t)want > x->n / CHUNK) want = (int)(x->n / CHUNK); /* small levels: no threads */
+    if (want < 1) want = 1;
+    pthread_t th[64];
+    worker_arg args[64];
+    int started = 0;
+    for (int k = 1; k < want; ++k) {
+        args[k].x = x;
+        args[k].tid = k;
+        if (pthread_create(&th[k], NULL, worker, &args[k]) != 0) break; /* fewer threads is fine */
+        started = k;
+    }
+    run_chunks(x, 0);
+    for (int k = 1; k <= started; ++k) pthread_join(th[k], NULL);
+    return !atomic_load(&x->failed);
+}
+
+/* Grows the node arrays to hold n nodes. */
+static int reserve_nodes(oct_tree *t, size_t *cap, size_t n) {
+    if (n <= *cap) return 1;
+    size_t c = *cap ? *cap : 64;
+    while (c < n) c *= 2;
+    for (int k = 0; k < RAY_CLASSES; ++k) {
+        oct_range *r = realloc(t->range[k], c * sizeof *r);
+        if (!r) return 0;
+        t->range[k] = r;
+    }
+    uint32_t *l = realloc(t->link, c * sizeof *l);
+    if (!l) return 0;
+    t->link = l;
+    uint8_t(*sp)[2] = realloc(t->span, c * sizeof *sp);
+    if (!sp) return 0;
+    t->span = sp;
+    *cap = c;
+    return 1;
+}
+
+/* Moves a node array to a block of exactly n elements aligned to a cache line, so that the
+   8 siblings' ranges of one class (64 B) are one line; keeps the old block on failure. */
+static void *realign(void *old, size_t n, size_t size) {
+    void *p = NULL;
+    if (posix_memalign(&p, 64, n * size > 0 ? n * size : 64) != 0) return old;
+    memcpy(p, old, n * size);
+    free(old);
+    return p;
+}
+
+static void trim_nodes(oct_tree *t) {
+    size_t n = t->nnodes ? t->nnodes : 1;
+    for (int k = 0; k < RAY_CLASSES; ++k) t->range[k] = realign(t->range[k], n, sizeof(oct_range));
+    t->link = realign(t->link, n, sizeof *t->link);
+    t->span = realign(t->span, n, sizeof *t->span);
+}
+
 hz_status oct_build(oct_tree *t, const hz_scene *s, const aggregate *a, const octree_params *p, int threads,
                     hz_error *err) {
-    (void)t; (void)a; (void)p; (void)threads;
-    hz_errorf(err, HZ_ERR_UNSUPPORTED, "%s: render.accel: \"octree\" is not supported yet", s->path);
-    return HZ_ERR_UNSUPPORTED;
+    memset(t, 0, sizeof *t);
+    t->bounds = a->bounds;
+    t->shutter[0] = s->cam.shutter[0];
+    t->shutter[1] = s->cam.shutter[1];
+    int nthreads = threads > 0 ? threads : (int)sysconf(_SC_NPROCESSORS_ONLN);
+    if (nthreads < 1) nthreads = 1;
+    if (nthreads > 64) nthreads = 64;
+    int max_depth = p->max_depth < 0 ? 0 : (p->max_depth > OCT_MAX_DEPTH ? OCT_MAX_DEPTH : p->max_depth);
+
+    hz_status st = HZ_OK;
+    const char *what = "out of memory";
+    ubuf pool = {0};
+    intern_tab tab = {0};
+    ubuf sets[2][64];
+    memset(sets, 0, sizeof sets);
+    lvl_node *in = malloc(sizeof *in), *next = NULL;
+    lvl_out *out = NULL;
+    size_t cap = 0;
+    if (!in || !ubuf_reserve(&pool, 1)) goto nomem;
+    pool.v[pool.n++] = 0; /* offset 0: the empty list */
+    t->distinct_lists = 1;
+    in[0].box = a->bounds;
+    in[0].cand = a->volumes;
+    in[0].ncand = (uint32_t)a->nvolumes;
+
+    size_t n = 1;
+    uint32_t base = 0;
+    for (int depth = 0; n > 0; ++depth) {
+        if ((uint64_t)base + n >= OCT_LEAF) {
+            what = "too many nodes (more than 2^31); lower octree.max_depth or raise octree.threshold";
+            goto nomem;
+        }
+        if (!reserve_nodes(t, &cap, base + n)) goto nomem;
+        for (uint32_t i = 1; depth == 1 && i < OCT_FIRST_CHILD; ++i) { /* the padding after the root */
+            for (int c = 0; c < RAY_CLASSES; ++c) t->range[c][i].min = t->range[c][i].max = 0;
+            t->link[i] = OCT_LEAF;
+            t->span[i][0] = t->span[i][1] = 0;
+        }
+        free(out);
+        out = malloc(n * sizeof *out);
+        if (!out) goto nomem;
+        ubuf *bufs = sets[depth & 1];
+        for (int k = 0; k < nthreads; ++k) bufs[k].n = 0; /* lists of two levels up: done with */
+        build_ctx x;
+        x.s = s;
+        x.t = t;
+        x.in = in;
+        x.out = out;
+        x.n = n;
+        x.base = base;
+        x.bufs = bufs;
+        x.threshold = p->threshold;
+        x.depth = depth;
+        x.max_depth = max_depth;
+        if (!eval_level(&x, nthreads)) goto nomem;
+
+        /* serial pass in node order: child indices and list offsets come out the same for
+           any thread count */
+        size_t splits = 0;
+        for (size_t i = 0; i < n; ++i) splits += out[i].split;
+        /* the root's children start at 8, so every sibling group starts at a multiple of 8 */
+        uint32_t next_base = depth == 0 ? OCT_FIRST_CHILD : base + (uint32_t)n;
+        if (splits) {
+            if ((uint64_t)next_base + 8 * (uint64_t)splits >= OCT_LEAF) {
+                what = "too many nodes (more than 2^31); lower octree.max_depth or raise octree.threshold";
+                goto nomem;
+            }
+            next = malloc(8 * splits * sizeof *next);
+            if (!next) goto nomem;
+        }
+        size_t k = 0;
+        for (size_t i = 0; i < n; ++i) {
+            const lvl_out *o = &out[i];
+            const uint32_t *list = bufs[o->buf].v + o->off;
+            if (o->split) {
+                t->link[base + i] = next_base + 8 * (uint32_t)k;
+                for (int c = 0; c < 8; ++c) {
+                    lvl_node *ch = &next[8 * k + (size_t)c];
+                    ch->box = child_box(in[i].box, c);
+                    ch->cand = list;
+                    ch->ncand = o->n;
+                }
+                ++k;
+            } else {
+                uint32_t off = intern_list(&tab, &pool, list, o->n, &t->distinct_lists);
+                if (off == UINT32_MAX) goto nomem;
+                t->link[base + i] = OCT_LEAF | off;
+                ++t->nleaves;
+            }
+        }
+        t->level_start[depth] = base;
+        t->depth = depth;
+        base = next_base;
+        free(in);
+        in = next;
+        next = NULL;
+        n = 8 * splits;
+    }
+    t->nnodes = t->depth > 0 ? base : 1;
+    t->full_spans = 1;
+    for (uint32_t i = 0; i < t->nnodes; ++i) t->full_spans &= t->span[i][0] == 0 && t->span[i][1] == 255;
+    t->level_start[t->depth + 1] = base;
+    for (int d = t->depth + 2; d <= OCT_MAX_DEPTH + 1; ++d) t->level_start[d] = base;
+    trim_nodes(t);
+    {
+        uint32_t *v = realloc(pool.v, pool.n * sizeof *v);
+        t->lists = v ? v : pool.v;
+        t->nlist_words = pool.n;
+        pool.v = NULL;
+    }
+    t->built = 1;
+    goto done;
+
+nomem:
+    st = HZ_ERR_NOMEM;
+    hz_errorf(err, st, "%s: aggregate \"%s\": octree build: %s", s->path ? s->path : "scene", a->name, what);
+    free(pool.v);
+    oct_free(t);
+done:
+    free(in);
+    free(next);
+    free(out);
+    free(tab.slot);
+    for (int k = 0; k < 2; ++k)
+        for (int j = 0; j < 64; ++j) free(sets[k][j].v);
+    return st;
 }
-void oct_free(oct_tree *t) { (void)t; }
+
+void oct_free(oct_tree *t) {
+    for (int c = 0; c < RAY_CLASSES; ++c) free(t->range[c]);
+    free(t->link);
+    free(t->span);
+    free(t->lists);
+    memset(t, 0, sizeof *t);
+}
+
+/* ---------------------------------------------------------------- walk */
+
+/* A parametric top-down walk in the spirit of Revelles et al. 2000: a node's children are
+   visited in the order the ray crosses the node's three mid planes. Instead of mirroring the
+   ray into the positive octant, each axis keeps its sign and the octant bit of the half the
+   ray enters first (0 if the component is positive, 1 if negative). A child's t-range is cut
+   from its parent's at the sorted mid-plane crossings, each computed once from the plane
+   coordinate, so consecutive segments share their boundary t exactly: no gap, no overlap.
+   Axes along which the ray does not move take no part in t; they pick the one child half
+   that holds the origin. The walk descends into the nearest live child at once and keeps
+   its later siblings on the stack. */
+
+_Static_assert(OCT_STACK >= 3 * OCT_MAX_DEPTH + 1, "a descent leaves at most 3 siblings pending a level");
+
+static inline float maxf(float a, float b) { return a > b ? a : b; } /* no NaN reaches these */
+static inline float minf(float a, float b) { return a < b ? a : b; }
+
 void oct_walk_begin(oct_walk *w, const oct_tree *t, const ray3 *r, float tmin, float tmax, int cls,
                     int include_empty) {
-    (void)t; (void)r; (void)tmin; (void)tmax; (void)cls; (void)include_empty;
-    w->done = 1;
+    w->sp = 0;
+    w->cls = cls;
+    w->include_empty = include_empty;
+    if (!t->built || t->nnodes == 0 || cls < 0 || cls >= RAY_CLASSES) return;
+    float o[3] = {r->o.x, r->o.y, r->o.z}, d[3] = {r->d.x, r->d.y, r->d.z};
+    float lo[3] = {t->bounds.lo.x, t->bounds.lo.y, t->bounds.lo.z};
+    float hi[3] = {t->bounds.hi.x, t->bounds.hi.y, t->bounds.hi.z};
+    float a = tmin, b = tmax;
+    for (int k = 0; k < 3; ++k) {
+        float inv = 1.0f / d[k];
+        w->o[k] = o[k];
+        w->flat[k] = (uint8_t)!isfinite(inv); /* 0, or so small that 1/d overflows */
+        w->neg[k] = !w->flat[k] && d[k] < 0;
+        w->inv[k] = w->flat[k] ? 0.0f : inv;
+        if (w->flat[k]) {
+            if (!(o[k] >= lo[k] && o[k] <= hi[k])) return; /* beside the root, parallel to it */
+            continue;
+        }
+        float ta = (lo[k] - o[k]) * inv, tb = (hi[k] - o[k]) * inv;
+        a = maxf(a, w->neg[k] ? tb : ta);
+        b = minf(b, w->neg[k] ? ta : tb);
+    }
+    if (!(a < b)) return;
+    /* quantised outward so a node is rejected only when the ray's time is surely outside;
+       a tree whose spans are all full needs no time test at all */
+    float len = t->shutter[1] - t->shutter[0];
+    float q = len > 0 ? (r->time - t->shutter[0]) / len * 255.0f : NAN;
+    w->timed = 0;
+    w->qlo = 0;
+    w->qhi = 255;
+    if (q == q && !t->full_spans) {
+        float fl = floorf(q), ce = ceilf(q);
+        w->qlo = (uint8_t)(fl < 0 ? 0 : (fl > 255 ? 255 : fl));
+        w->qhi = (uint8_t)(ce < 0 ? 0 : (ce > 255 ? 255 : ce));
+        w->timed = 1;
+    }
+    oct_entry *e = &w->stack[w->sp++];
+    e->node = 0;
+    e->t0 = a;
+    e->t1 = b;
+    memcpy(e->lo, lo, sizeof lo);
+    memcpy(e->hi, hi, sizeof hi);
 }
-int oct_walk_next(oct_walk *w, const oct_tree *t, seg *s) { (void)w; (void)t; (void)s; return 0; }
+
+/* The class has something in node i at the ray's time. */
+static inline int live(const oct_walk *w, const oct_tree *t, const oct_range *rg, uint32_t i) {
+    if (!(rg[i].max > 0)) return 0;
+    return !w->timed || (t->span[i][0] <= w->qhi && t->span[i][1] >= w->qlo);
+}
+
+/* Replaces the node on top of the stack by the children the ray crosses (those that are
+   live, unless empty pieces are wanted), farthest first so that the nearest is on top.
+   Written with selects and compare-and-swaps rather than branches where it can be: the
+   crossing order of a ray is as good as random to the branch predictor (this measured about
+   7% faster per segment on the hall scenes than the branchy insertion sort). */
+static inline void descend(oct_walk *w, const oct_tree *t, const oct_range *rg, uint32_t first) {
+    const oct_entry e = w->stack[--w->sp];
+    float mid[3], cr[3], tc[5];
+    int ax[3] = {0, 1, 2}, bits = 0;
+    for (int k = 0; k < 3; ++k) {
+        /* locals: the stores to the stack below would otherwise make the compiler reload
+           the ray from w after each one */
+        const float o = w->o[k], inv = w->inv[k];
+        const int flat = w->flat[k], neg = w->neg[k];
+        mid[k] = mid_of(e.lo[k], e.hi[k]);
+        float tm = (mid[k] - o) * inv;
+        int past = tm <= e.t0; /* already beyond the mid plane on entry */
+        int b = flat ? o >= mid[k] : (neg ^ past);
+        bits |= b << k;
+        /* a crossing inside (t0, t1), else +inf; flat axes never cross */
+        cr[k] = (flat | past | !(tm < e.t1)) ? INFINITY : tm;
+    }
+    /* sort the three crossings, and their axes with them */
+#define CSWAP(i, j)                                               \
+    do {                                                          \
+        int sw = cr[j] < cr[i];                                   \
+        float lo_ = sw ? cr[j] : cr[i], hi_ = sw ? cr[i] : cr[j]; \
+        int al = sw ? ax[j] : ax[i], ah = sw ? ax[i] : ax[j];     \
+        cr[i] = lo_;                                              \
+        cr[j] = hi_;                                              \
+        ax[i] = al;                                               \
+        ax[j] = ah;                                               \
+    } while (0)
+    CSWAP(0, 1);
+    CSWAP(1, 2);
+    CSWAP(0, 1);
+#undef CSWAP
+    int nc = (cr[0] < INFINITY) + (cr[1] < INFINITY) + (cr[2] < INFINITY);
+    /* child j of the sequence spans [tc[j], tc[j + 1]] and flips one more axis */
+    tc[0] = e.t0;
+    tc[1] = cr[0];
+    tc[2] = cr[1];
+    tc[3] = cr[2];
+    tc[nc + 1] = e.t1;
+    int seq[4];
+    seq[0] = bits;
+    seq[1] = bits ^ (1 << ax[0]);
+    seq[2] = seq[1] ^ (1 << ax[1]);
+    seq[3] = seq[2] ^ (1 << ax[2]);
+    const int all = w->include_empty;
+    int sp = w->sp;
+    for (int j = nc; j >= 0; --j) {
+        if (!(tc[j] < tc[j + 1])) continue; /* two planes crossed at once: zero length */
+        uint32_t c = first + (uint32_t)seq[j];
+        if (!all && !live(w, t, rg, c)) continue;
+        oct_entry *x = &w->stack[sp++];
+        x->node = c;
+        x->t0 = tc[j];
+        x->t1 = tc[j + 1];
+        for (int k = 0; k < 3; ++k) {
+            int up = (seq[j] >> k) & 1;
+            x->lo[k] = up ? mid[k] : e.lo[k];
+            x->hi[k] = up ? e.hi[k] : mid[k];
+        }
+    }
+    w->sp = sp;
+}
+
+int oct_walk_next(oct_walk *w, const oct_tree *t, seg *s) {
+    const oct_range *rg = t->range[w->cls];
+    while (w->sp > 0) {
+        const oct_entry *e = &w->stack[w->sp - 1];
+        uint32_t i = e->node;
+        if (!live(w, t, rg, i)) {
+            --w->sp;
+            if (!w->include_empty) continue; /* the whole subtree, no volume touched */
+            s->t0 = e->t0;
+            s->t1 = e->t1;
+            s->maj = s->min = 0;
+            s->vols = t->lists + 1;
+            s->nvols = 0;
+            return 1;
+        }
+        uint32_t link = t->link[i];
+        if (link & OCT_LEAF) {
+            --w->sp;
+            const uint32_t *l = t->lists + (link & ~OCT_LEAF);
+            s->t0 = e->t0;
+            s->t1 = e->t1;
+            s->maj = rg[i].max;
+            s->min = rg[i].min;
+            s->nvols = l[0];
+            s->vols = l + 1;
+            return 1;
+        }
+        descend(w, t, rg, link);
+    }
+    return 0;
+}
+
+/* ---------------------------------------------------------------- queries */
+
+uint32_t oct_locate(const oct_tree *t, vec3 p, int *depth, box3 *box) {
+    if (!t->built || t->nnodes == 0 || !box_inside(t->bounds, p)) return UINT32_MAX;
+    box3 b = t->bounds;
+    uint32_t i = 0;
+    int d = 0;
+    while (!(t->link[i] & OCT_LEAF)) {
+        int oct = 0;
+        for (int k = 0; k < 3; ++k)
+            if (comp(p, k) >= mid_of(comp(b.lo, k), comp(b.hi, k))) oct |= 1 << k;
+        b = child_box(b, oct);
+        i = t->link[i] + (uint32_t)oct;
+        ++d;
+    }
+    if (depth) *depth = d;
+    if (box) *box = b;
+    return i;
+}
+
+const uint32_t *oct_leaf_list(const oct_tree *t, uint32_t node, uint32_t *n) {
+    if (!(t->link[node] & OCT_LEAF)) {
+        *n = 0;
+        return t->lists + 1;
+    }
+    const uint32_t *l = t->lists + (t->link[node] & ~OCT_LEAF);
+    *n = l[0];
+    return l + 1;
+}
+
+int oct_node_depth(const oct_tree *t, uint32_t i) {
+    int d = 0;
+    while (d < t->depth && i >= t->level_start[d + 1]) ++d;
+    return d;
+}
+
+void oct_info(const oct_tree *t, oct_stats *out) {
+    memset(out, 0, sizeof *out);
+    if (!t->built) return;
+    out->nodes = t->nnodes > 1 ? t->nnodes - (OCT_FIRST_CHILD - 1) : t->nnodes; /* padding left out */
+    out->max_depth = t->depth;
+    out->distinct_lists = t->distinct_lists;
+    out->list_bytes = t->nlist_words * sizeof(uint32_t);
+    out->bytes_per_node = OCT_BYTES_PER_NODE;
+    out->bytes = (size_t)t->nnodes * OCT_BYTES_PER_NODE + out->list_bytes;
+    double vols = 0;
+    for (int d = 0; d <= t->depth; ++d)
+        for (uint32_t i = t->level_start[d]; i < t->level_start[d + 1]; ++i) {
+            if (d == 0 && i > 0) break; /* padding */
+            if (!(t->link[i] & OCT_LEAF)) continue;
+            uint32_t n = t->lists[t->link[i] & ~OCT_LEAF];
+            ++out->leaves;
+            ++out->leaves_per_depth[d];
+            out->empty_leaves += n == 0;
+            vols += n;
+        }
+    out->mean_volumes_per_leaf = out->leaves ? vols / out->leaves : 0;
+}

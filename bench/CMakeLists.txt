@@ -1,0 +1,5 @@
+# bench: the hall benchmark's helper (accel statistics and image RMSE); run bench/run_hall.sh.
+add_executable(hall_tool ${CMAKE_CURRENT_SOURCE_DIR}/hall_tool.c)
+target_link_libraries(hall_tool PRIVATE haze)
+target_compile_definitions(hall_tool PRIVATE _POSIX_C_SOURCE=200809L)
+set_target_properties(hall_tool PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)

@@ -1,0 +1,110 @@
+#!/usr/bin/env bash
+# run_hall: the hall benchmark. Renders hall scenes of N volumes (bench/hall.py) with accel
+# octree, grid 16, grid 64 and none at equal spp, and prints side by side: seconds (of the
+# whole process, and haze's render figure), density evaluations and segments per camera
+# ray, evaluations per non-empty segment, RMSE against a high-spp octree reference
+# (rendered with another seed, so its noise is independent), build seconds and bytes.
+#
+# usage: bench/run_hall.sh [BUILD_DIR]      (default: build; needs haze and bench/hall_tool)
+# environment: HALL_N ("10 100 1000 10000"), HALL_SPP (16), HALL_REF_SPP (256),
+#              HALL_SIZE (160x90), HALL_NONE_MAX (100: accel none only up to this N, since
+#              it queries every volume at every collision), HALL_OUT (BUILD_DIR/hall),
+#              HALL_THREADS (0 = all cores)
+set -euo pipefail
+
+here=$(cd "$(dirname "$0")" && pwd)
+build=${1:-build}
+haze=$build/haze
+tool=$build/bench/hall_tool
+for f in "$haze" "$tool"; do
+    [ -x "$f" ] || { echo "run_hall: $f not found; build first (cmake --build $build)" >&2; exit 2; }
+done
+out=${HALL_OUT:-$build/hall}
+ns=${HALL_N:-"10 100 1000 10000"}
+spp=${HALL_SPP:-16}
+ref_spp=${HALL_REF_SPP:-256}
+size=${HALL_SIZE:-160x90}
+none_max=${HALL_NONE_MAX:-100}
+threads=${HALL_THREADS:-0}
+mkdir -p "$out"
+rows=$out/rows.jsonl
+: > "$rows"
+
+for n in $ns; do
+    ref=$out/ref_$n
+    python3 "$here/hall.py" "$n" "$ref.json" --accel octree --spp "$ref_spp" --size "$size"
+    echo "hall N=$n: reference, octree at $ref_spp spp" >&2
+    "$haze" render "$ref.json" -o "$ref.exr" -q --seed 1000003 --threads "$threads"
+    for cfg in octree grid16 grid64 none; do
+        case $cfg in
+        octree) args=(--accel octree) ;;
+        grid16) args=(--accel grid --grid-resolution 16) ;;
+        grid64) args=(--accel grid --grid-resolution 64) ;;
+        none)
+            if [ "$n" -gt "$none_max" ]; then
+                echo "{\"n\":$n,\"accel\":\"none\",\"skipped\":true}" >> "$rows"
+                continue
+            fi
+            args=(--accel none) ;;
+        esac
+        base=$out/${cfg}_$n
+        python3 "$here/hall.py" "$n" "$base.json" "${args[@]}" --spp "$spp" --size "$size"
+        echo "hall N=$n: $cfg at $spp spp" >&2
+        t0=$(date +%s.%N)
+        "$haze" render "$base.json" -o "$base.exr" -q --stats "$base.stats.json" --threads "$threads"
+        t1=$(date +%s.%N)
+        echo "{\"wall\": $(python3 -c "print($t1 - $t0)")}" > "$base.wall.json"
+        "$haze" info --json "$base.json" > "$base.info.json"
+        "$tool" accel "$base.json" > "$base.accel.json"
+        "$tool" rmse "$base.exr" "$ref.exr" > "$base.rmse.json"
+        python3 - "$n" "$cfg" "$base" >> "$rows" <<'EOF'
+import json, sys
+n, cfg, base = int(sys.argv[1]), sys.argv[2], sys.argv[3]
+st = json.load(open(base + ".stats.json"))
+info = json.load(open(base + ".info.json"))
+acc = json.loads(open(base + ".accel.json").readline())
+rm = json.load(open(base + ".rmse.json"))
+wall = json.load(open(base + ".wall.json"))["wall"]
+agg = info["aggregates"][0]
+# bytes: haze info's own figure where it has one, else hall_tool's
+key = "octree" if cfg == "octree" else ("grid" if cfg.startswith("grid") else None)
+nbytes = agg.get(key, {}).get("bytes") if key and isinstance(agg.get(key), dict) else None
+cam = max(st["camera_rays"], 1)
+print(json.dumps({
+    "n": n, "accel": cfg, "seconds": st["render_seconds"], "wall": wall,
+    "load_seconds": info.get("load_seconds", 0),
+    "evals_per_camera_ray": st["density_evaluations"] / cam,
+    "segments_per_camera_ray": st["segments"] / cam,
+    "evals_per_segment": st["density_evaluations"] / max(st["segments"], 1),
+    "rmse": rm["rmse"], "coverage": rm["coverage"],
+    "build_seconds": agg.get("build_seconds", st["build_seconds"]),
+    "bytes": nbytes if nbytes is not None else acc.get("bytes"),
+    "nodes": acc.get("nodes", acc.get("cells")), "max_depth": acc.get("max_depth")}))
+EOF
+    done
+done
+
+python3 - "$rows" "$spp" "$ref_spp" "$size" <<'EOF'
+import json, sys
+rows = [json.loads(l) for l in open(sys.argv[1])]
+print("hall benchmark: %s, %s spp (reference: octree, %s spp, another seed)" % (sys.argv[4], sys.argv[2], sys.argv[3]))
+print("evaluations and segments count every ray of a sample (camera, alpha, shadow, indirect) per camera ray")
+print("wall s: the whole haze render process (load, build, render, write); render s: haze's own figure")
+hdr = ("N", "accel", "wall s", "render s", "evals/ray", "segs/ray", "evals/seg", "RMSE", "build s", "MB",
+       "nodes|cells")
+fmt = "%6s %-7s %7s %9s %10s %9s %9s %9s %8s %8s %12s"
+print(fmt % hdr)
+for r in rows:
+    if r.get("skipped"):
+        print(fmt % (r["n"], r["accel"], "skipped", "", "", "", "", "", "", "", ""))
+        continue
+    print(fmt % (r["n"], r["accel"], "%.2f" % r["wall"], "%.3f" % r["seconds"], "%.2f" % r["evals_per_camera_ray"],
+                 "%.2f" % r["segments_per_camera_ray"], "%.3f" % r["evals_per_segment"], "%.5f" % r["rmse"],
+                 "%.3f" % r["build_seconds"], "%.2f" % (r["bytes"] / 1e6) if r["bytes"] is not None else "?",
+                 r["nodes"] if r["nodes"] is not None else ""))
+cov = {}
+for r in rows:
+    if "coverage" in r:
+        cov[r["n"]] = r["coverage"]
+print("screen coverage (alpha > 0.01 in the reference): " + ", ".join("N=%d %.2f" % (k, v) for k, v in sorted(cov.items())))
+EOF
