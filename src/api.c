@@ -58,6 +58,7 @@ hz_status hz_scene_load(const char *path, const hz_overrides *ov, hz_scene **out
     }
     s->load_seconds = now_seconds() - t0;
     if (st == HZ_OK) st = accel_build_all(s, s->render.threads, err);
+    if (st == HZ_OK) st = light_prepare(s, err);
     if (st == HZ_OK) light_prepare_selection(s, s->naggregates > 0 ? s->aggregates[0].bounds : box_empty());
     if (st == HZ_OK) st = film_create(&s->film, s->render.width, s->render.height, s->render.aovs, err);
     if (st != HZ_OK) {
@@ -74,6 +75,7 @@ void hz_scene_free(hz_scene *s) {
         free(s->volumes[i].linked);
         s->volumes[i].linked = NULL;
     }
+    light_free_all(s);
     scene_free_contents(s);
     free(s);
 }

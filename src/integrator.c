@@ -100,7 +100,7 @@ void integ_radiance(const hz_scene *s, ray3 r, rng *g, integ_counters *c, integ_
         if (light_hit >= 0) {
             const light *l = &s->lights[light_hit];
             float w = cls == RAY_CAMERA ? 1.0f : smp_power_heuristic(phase_pdf, light_pdf(l, r.o, r.d) * l->select);
-            add(out, v3_mul(beta, v3_scale(l->radiance, w)), depth);
+            add(out, v3_mul(beta, v3_scale(light_emitted(l, &r, t_light), w)), depth);
         } else {
             for (int i = 0; i < s->nlights; ++i) {
                 const light *l = &s->lights[i];

@@ -83,6 +83,7 @@ typedef struct light {
     xform xf;                /* environment: light-to-world */
     int has_xf;
     float select;            /* probability that next-event estimation picks this light */
+    struct env_map *env;     /* environment: the loaded map (light_prepare), or NULL */
 } light;
 
 enum { MAT_DIFFUSE = 0, MAT_DIELECTRIC, MAT_CONDUCTOR, MAT_MATTE };

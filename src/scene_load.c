@@ -1232,8 +1232,6 @@ static hz_status reject_unsupported(ctx *c) {
     for (int i = 0; i < s->nvolumes; ++i) if (s->volumes[i].xf.n > 1) return unsupported(c, "motion blur", "volumes[%d].motion", i);
     if (s->render.octree.space == SPACE_CAMERA) return unsupported(c, "a camera-space octree", "render.octree.space");
     for (int i = 0; i < s->naggregates; ++i) if (s->aggregate_octree[i].space == SPACE_CAMERA) return unsupported(c, "a camera-space octree", "aggregates.%s.octree.space", s->aggregate_names[i]);
-    for (int i = 0; i < s->nlights; ++i) if (s->lights[i].type == LIGHT_QUAD) return unsupported(c, "the quad light type", "lights[%d].type", i);
-    for (int i = 0; i < s->nlights; ++i) if (s->lights[i].map) return unsupported(c, "an environment map", "lights[%d].map", i);
     return HZ_OK;
 }
 

@@ -345,8 +345,6 @@ static void test_unsupported(void) {
     expect_error("nanovdb", json, HZ_ERR_UNSUPPORTED, "volumes[0].density.type: the nanovdb density type is not supported yet");
     expect_error("space", HEAD "\"render\": {\"octree\": {\"space\": \"camera\"}}}", HZ_ERR_UNSUPPORTED,
                  "render.octree.space: a camera-space octree");
-    expect_error("quad", HEAD "\"lights\": [{\"type\": \"quad\", \"corner\": [0,0,0], \"edge_u\": [1,0,0], \"edge_v\": [0,1,0]}]}",
-                 HZ_ERR_UNSUPPORTED, "lights[0].type: the quad light type is not supported yet");
     expect_error("camera_motion",
                  "{\"format\": \"haze-1\", \"camera\": {\"motion\": [{\"time\": 0, \"transform\": []},"
                  " {\"time\": 1, \"transform\": [{\"translate\": [1,0,0]}]}]}}",
