@@ -104,12 +104,57 @@ void accel_free(aggregate *a) {
 /* ---------------------------------------------------------------- info */
 
 void accel_info_json(const aggregate *a, json_t *obj) {
-    (void)a;
-    (void)obj;
+    if (a->accel == ACCEL_OCTREE) {
+        oct_stats o;
+        oct_info(&a->oct, &o);
+        json_t *hist = json_array();
+        for (int d = 0; d <= o.max_depth && d <= OCT_MAX_DEPTH; ++d)
+            json_array_append_new(hist, json_integer(o.leaves_per_depth[d]));
+        json_object_set_new(
+            obj, "octree",
+            json_pack("{s:I,s:I,s:I,s:i,s:I,s:I,s:f,s:I,s:f,s:f,s:o}", "nodes", (json_int_t)o.nodes, "leaves",
+                      (json_int_t)o.leaves, "empty_leaves", (json_int_t)o.empty_leaves, "max_depth", o.max_depth,
+                      "bytes", (json_int_t)o.bytes, "list_bytes", (json_int_t)o.list_bytes, "bytes_per_node",
+                      o.bytes_per_node, "distinct_lists", (json_int_t)o.distinct_lists, "mean_volumes_per_leaf",
+                      o.mean_volumes_per_leaf, "build_seconds", a->build_seconds, "leaves_per_depth", hist));
+    } else if (a->accel == ACCEL_GRID) {
+        grid_stats g;
+        grid_info(&a->grid, &g);
+        json_object_set_new(obj, "grid",
+                            json_pack("{s:I,s:I,s:I,s:I,s:f,s:f}", "cells", (json_int_t)g.cells, "empty_cells",
+                                      (json_int_t)g.empty_cells, "distinct_lists", (json_int_t)g.distinct_lists,
+                                      "bytes", (json_int_t)g.bytes, "mean_volumes_per_cell",
+                                      g.mean_volumes_per_cell, "build_seconds", a->build_seconds));
+    }
 }
 
 size_t accel_info_text(const aggregate *a, char *buf, size_t cap) {
-    (void)a;
+    size_t n = 0;
+#define OUT(...) n += (size_t)snprintf(buf + n, n < cap ? cap - n : 0, __VA_ARGS__)
     if (cap) buf[0] = '\0';
-    return 0;
+    if (a->accel == ACCEL_OCTREE) {
+        oct_stats o;
+        oct_info(&a->oct, &o);
+        OUT("  octree    %u nodes, %u leaves (%u empty), depth %d, %.1f MB (%.1f bytes/node + %.1f MB lists),\n"
+            "            %u distinct lists, %.2f volumes/leaf, built in %.3f s\n",
+            o.nodes, o.leaves, o.empty_leaves, o.max_depth, (double)o.bytes / 1e6, o.bytes_per_node,
+            (double)o.list_bytes / 1e6, o.distinct_lists, o.mean_volumes_per_leaf, a->build_seconds);
+        uint32_t most = 1;
+        for (int d = 0; d <= o.max_depth && d <= OCT_MAX_DEPTH; ++d)
+            if (o.leaves_per_depth[d] > most) most = o.leaves_per_depth[d];
+        for (int d = 0; d <= o.max_depth && d <= OCT_MAX_DEPTH; ++d) {
+            int bar = (int)(40.0 * o.leaves_per_depth[d] / most + 0.5);
+            OUT("  depth %2d  %9u leaves  ", d, o.leaves_per_depth[d]);
+            for (int k = 0; k < bar; ++k) OUT("#");
+            OUT("\n");
+        }
+    } else if (a->accel == ACCEL_GRID) {
+        grid_stats g;
+        grid_info(&a->grid, &g);
+        OUT("  grid      %u cells (%u empty), %u distinct lists, %.2f volumes/cell, %.1f MB, built in %.3f s\n",
+            g.cells, g.empty_cells, g.distinct_lists, g.mean_volumes_per_cell, (double)g.bytes / 1e6,
+            a->build_seconds);
+    }
+#undef OUT
+    return n < cap ? n : (cap ? cap - 1 : 0);
 }

@@ -12,7 +12,12 @@ float trk_extinction(const hz_scene *s, const seg *sg, vec3 p, int cls, int ligh
     return sum;
 }
 
-static inline float exp_step(rng *g, float rate) { return -logf(1.0f - rng_f(g)) / rate; }
+/* an exponential optical depth: −ln(1 − ξ) */
+static inline float exp_depth(rng *g) { return -logf(1.0f - rng_f(g)); }
+
+/* Every tracker below draws one exponential optical depth and spends it across segments
+   (τ -= rate·length on each segment it outlives): the exponential is memoryless, so this is
+   the same process as a fresh draw per segment, without a logarithm per segment crossed. */
 
 int trk_free_flight(const hz_scene *s, const aggregate *a, const ray3 *r, float tmax, int cls, rng *g,
                     trk_counters *c, float *t_hit, int *vol_hit) {
@@ -21,13 +26,19 @@ int trk_free_flight(const hz_scene *s, const aggregate *a, const ray3 *r, float 
     walk_begin(&w, a, r, 0.0f, tmax, cls);
     seg sg;
     unsigned bit = 1u << cls;
+    float tau = exp_depth(g);
     while (walk_next(&w, &sg)) {
         ++c->segments;
         if (!(sg.maj > 0)) continue;
         float t = sg.t0;
         for (;;) {
-            t += exp_step(g, sg.maj);
-            if (t >= sg.t1) break; /* memoryless: restart at the next segment */
+            float left = (sg.t1 - t) * sg.maj;
+            if (tau >= left) {
+                tau -= left; /* outlives the segment: carry the rest to the next one */
+                break;
+            }
+            t += tau / sg.maj;
+            tau = exp_depth(g);
             vec3 p = ray_at(r, t);
             /* One uniform decides both whether the collision is real (prob σt/σmaj) and which
                volume owns it (prob σi/σt): walk the cumulative sum against ξ·σmaj and stop at
@@ -57,7 +68,7 @@ float trk_transmittance(const hz_scene *s, const aggregate *a, const ray3 *r, fl
     w.include_empty = 0;
     walk_begin(&w, a, r, 0.0f, tmax, cls);
     seg sg;
-    float T = 1.0f;
+    float T = 1.0f, tau = exp_depth(g);
     while (walk_next(&w, &sg)) {
         ++c->segments;
         if (!(sg.maj > 0)) continue;
@@ -67,8 +78,13 @@ float trk_transmittance(const hz_scene *s, const aggregate *a, const ray3 *r, fl
         if (rate > 1e-6f * sg.maj) {
             float t = sg.t0;
             for (;;) {
-                t += exp_step(g, rate);
-                if (t >= sg.t1) break;
+                float left = (sg.t1 - t) * rate;
+                if (tau >= left) {
+                    tau -= left;
+                    break;
+                }
+                t += tau / rate;
+                tau = exp_depth(g);
                 float sigma = trk_extinction(s, &sg, ray_at(r, t), cls, light, c);
                 T *= 1.0f - (sigma - minor) / rate;
                 ++c->null_collisions;
@@ -90,15 +106,20 @@ void trk_alpha_ratio(const hz_scene *s, const aggregate *a, const ray3 *r, float
     w.include_empty = 0;
     walk_begin(&w, a, r, 0.0f, tmax, RAY_CAMERA);
     seg sg;
-    float T = 1.0f, am = 0.0f;
+    float T = 1.0f, am = 0.0f, tau = exp_depth(g);
     const unsigned bit = VIS_CAMERA;
     while (walk_next(&w, &sg)) {
         ++c->segments;
         if (!(sg.maj > 0)) continue;
         float t = sg.t0;
         for (;;) {
-            t += exp_step(g, sg.maj);
-            if (t >= sg.t1) break;
+            float left = (sg.t1 - t) * sg.maj;
+            if (tau >= left) {
+                tau -= left;
+                break;
+            }
+            t += tau / sg.maj;
+            tau = exp_depth(g);
             vec3 p = ray_at(r, t);
             float sigma = 0, sigma_m = 0;
             for (uint32_t i = 0; i < sg.nvols; ++i) {
