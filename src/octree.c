@@ -429,8 +429,6 @@ void oct_free(oct_tree *t) {
 
 _Static_assert(OCT_STACK >= 3 * OCT_MAX_DEPTH + 1, "a descent leaves at most 3 siblings pending a level");
 
-static inline float maxf(float a, float b) { return a > b ? a : b; } /* no NaN reaches these */
-static inline float minf(float a, float b) { return a < b ? a : b; }
 
 void oct_walk_begin(oct_walk *w, const oct_tree *t, const ray3 *r, float tmin, float tmax, int cls,
                     int include_empty) {

@@ -118,9 +118,16 @@ box3 xf_box(const xform *x, box3 b) {
             lo[i] += fminf(e, f);
             hi[i] += fmaxf(e, f);
         }
-        float pad = 1e-6f * (fabsf(lo[i]) + fabsf(hi[i])) + 1e-30f;
-        lo[i] -= pad;
-        hi[i] += pad;
+    }
+    /* With no rotation or shear each output is fl(fl(m·x) + t), the same operations as
+       xf_point and monotone in x, so the box is exact for the points xf_point maps; otherwise
+       the sums of products round differently and a few ulps of padding keep it conservative */
+    if (m[1] != 0 || m[2] != 0 || m[4] != 0 || m[6] != 0 || m[8] != 0 || m[9] != 0) {
+        for (int i = 0; i < 3; ++i) {
+            float pad = 1e-6f * (fabsf(lo[i]) + fabsf(hi[i])) + 1e-30f;
+            lo[i] -= pad;
+            hi[i] += pad;
+        }
     }
     box3 r = {v3(lo[0], lo[1], lo[2]), v3(hi[0], hi[1], hi[2])};
     return r;

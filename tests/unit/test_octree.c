@@ -188,7 +188,9 @@ static void test_single_box(void) {
         tight += sg[i].min == 6;
     }
     CHECK(ok, "%d segments of a constant box", n);
-    CHECK(tight > 0 && tight < n, "interior segments have min = max: %d of %d", tight, n);
+    /* the box covers the root exactly (axis-aligned bounds are exact), so the root is one
+       leaf with min = max: no split, and residual ratio tracking spends no evaluation */
+    CHECK(n == 1 && tight == 1, "a constant box is one tight leaf: %d tight of %d segments", tight, n);
     for (int i = 0; i < RAY_CLASSES; ++i)
         CHECK(t->range[i][0].max == (i == RAY_SHADOW ? 0 : 6), "root max %g", t->range[i][0].max);
     n = collect(&s.aggregates[0], &r, 0, INFINITY, RAY_SHADOW, 0, sg);
