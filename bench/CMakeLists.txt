@@ -3,3 +3,9 @@ add_executable(hall_tool ${CMAKE_CURRENT_SOURCE_DIR}/hall_tool.c)
 target_link_libraries(hall_tool PRIVATE haze)
 target_compile_definitions(hall_tool PRIVATE _POSIX_C_SOURCE=200809L)
 set_target_properties(hall_tool PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
+
+# transmittance: residual ratio tracking against plain ratio tracking on a scene's shadow rays.
+add_executable(transmittance ${CMAKE_CURRENT_SOURCE_DIR}/transmittance.c)
+target_link_libraries(transmittance PRIVATE haze)
+target_compile_definitions(transmittance PRIVATE _POSIX_C_SOURCE=200809L)
+set_target_properties(transmittance PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)

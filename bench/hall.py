@@ -8,7 +8,7 @@ the renders of N = 10 and N = 10000 differ in structure, not in how much there i
 The same seed gives the same scene.
 
 usage: hall.py N OUT.json [--accel octree|grid|none] [--grid-resolution R] [--spp S]
-                          [--size WxH] [--seed K] [--max-depth D]
+                          [--size WxH] [--seed K] [--max-depth D] [--threshold T]
 """
 import argparse
 import json
@@ -60,12 +60,14 @@ def main():
     ap.add_argument("--size", default="160x90")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--max-depth", type=int, default=6)
+    ap.add_argument("--threshold", type=float, default=1.442, help="render.octree.threshold T")
     a = ap.parse_args()
     w, h = (int(x) for x in a.size.split("x"))
     scene = {
         "format": "haze-1",
         "render": {"width": w, "height": h, "spp": a.spp, "max_depth": a.max_depth, "seed": 0,
-                   "accel": a.accel, "grid_resolution": a.grid_resolution, "alpha": True},
+                   "accel": a.accel, "grid_resolution": a.grid_resolution, "alpha": True,
+                   "octree": {"threshold": a.threshold}},
         "camera": {"type": "perspective", "fov": 55,
                    "transform": [{"look_at": {"eye": [0, 4, 10], "target": [0, 3.5, -15], "up": [0, 1, 0]}}]},
         "lights": [{"type": "distant", "name": "key", "direction": [0.3, -1, -0.4], "irradiance": [3, 2.9, 2.7]},

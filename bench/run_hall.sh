@@ -7,9 +7,11 @@
 #
 # usage: bench/run_hall.sh [BUILD_DIR]      (default: build; needs haze and bench/hall_tool)
 # environment: HALL_N ("10 100 1000 10000"), HALL_SPP (16), HALL_REF_SPP (256),
-#              HALL_SIZE (160x90), HALL_NONE_MAX (100: accel none only up to this N, since
-#              it queries every volume at every collision), HALL_OUT (BUILD_DIR/hall),
-#              HALL_THREADS (0 = all cores)
+#              HALL_SIZE (160x90), HALL_NONE_MAX (100: above this N, accel none runs at
+#              HALL_NONE_SPP (1) spp, since it queries every volume at every collision; its
+#              per-ray counts do not depend on spp, and its seconds are scaled to HALL_SPP),
+#              HALL_T ("0.5 1.442 4": octree thresholds swept at HALL_T_N (1000)),
+#              HALL_OUT (BUILD_DIR/hall), HALL_THREADS (0 = all cores)
 set -euo pipefail
 
 here=$(cd "$(dirname "$0")" && pwd)
@@ -25,6 +27,9 @@ spp=${HALL_SPP:-16}
 ref_spp=${HALL_REF_SPP:-256}
 size=${HALL_SIZE:-160x90}
 none_max=${HALL_NONE_MAX:-100}
+none_spp=${HALL_NONE_SPP:-1}
+tsweep=${HALL_T:-"0.5 1.442 4"}
+t_n=${HALL_T_N:-1000}
 threads=${HALL_THREADS:-0}
 mkdir -p "$out"
 rows=$out/rows.jsonl
@@ -35,21 +40,24 @@ for n in $ns; do
     python3 "$here/hall.py" "$n" "$ref.json" --accel octree --spp "$ref_spp" --size "$size"
     echo "hall N=$n: reference, octree at $ref_spp spp" >&2
     "$haze" render "$ref.json" -o "$ref.exr" -q --seed 1000003 --threads "$threads"
-    for cfg in octree grid16 grid64 none; do
+    cfgs="octree grid16 grid64 none"
+    if [ "$n" = "$t_n" ]; then
+        for t in $tsweep; do cfgs="$cfgs octreeT$t"; done
+    fi
+    for cfg in $cfgs; do
+        run_spp=$spp
         case $cfg in
+        octreeT*) args=(--accel octree --threshold "${cfg#octreeT}") ;;
         octree) args=(--accel octree) ;;
         grid16) args=(--accel grid --grid-resolution 16) ;;
         grid64) args=(--accel grid --grid-resolution 64) ;;
         none)
-            if [ "$n" -gt "$none_max" ]; then
-                echo "{\"n\":$n,\"accel\":\"none\",\"skipped\":true}" >> "$rows"
-                continue
-            fi
-            args=(--accel none) ;;
+            args=(--accel none)
+            [ "$n" -gt "$none_max" ] && run_spp=$none_spp ;;
         esac
         base=$out/${cfg}_$n
-        python3 "$here/hall.py" "$n" "$base.json" "${args[@]}" --spp "$spp" --size "$size"
-        echo "hall N=$n: $cfg at $spp spp" >&2
+        python3 "$here/hall.py" "$n" "$base.json" "${args[@]}" --spp "$run_spp" --size "$size"
+        echo "hall N=$n: $cfg at $run_spp spp" >&2
         t0=$(date +%s.%N)
         "$haze" render "$base.json" -o "$base.exr" -q --stats "$base.stats.json" --threads "$threads"
         t1=$(date +%s.%N)
@@ -57,9 +65,10 @@ for n in $ns; do
         "$haze" info --json "$base.json" > "$base.info.json"
         "$tool" accel "$base.json" > "$base.accel.json"
         "$tool" rmse "$base.exr" "$ref.exr" > "$base.rmse.json"
-        python3 - "$n" "$cfg" "$base" >> "$rows" <<'EOF'
+        python3 - "$n" "$cfg" "$base" "$run_spp" "$spp" >> "$rows" <<'EOF'
 import json, sys
 n, cfg, base = int(sys.argv[1]), sys.argv[2], sys.argv[3]
+scale = float(sys.argv[5]) / float(sys.argv[4])  # seconds at HALL_SPP when run at fewer spp
 st = json.load(open(base + ".stats.json"))
 info = json.load(open(base + ".info.json"))
 acc = json.loads(open(base + ".accel.json").readline())
@@ -67,11 +76,11 @@ rm = json.load(open(base + ".rmse.json"))
 wall = json.load(open(base + ".wall.json"))["wall"]
 agg = info["aggregates"][0]
 # bytes: haze info's own figure where it has one, else hall_tool's
-key = "octree" if cfg == "octree" else ("grid" if cfg.startswith("grid") else None)
+key = "octree" if cfg.startswith("octree") else ("grid" if cfg.startswith("grid") else None)
 nbytes = agg.get(key, {}).get("bytes") if key and isinstance(agg.get(key), dict) else None
 cam = max(st["camera_rays"], 1)
 print(json.dumps({
-    "n": n, "accel": cfg, "seconds": st["render_seconds"], "wall": wall,
+    "n": n, "accel": cfg if scale == 1 else cfg + "*", "seconds": st["render_seconds"] * scale, "wall": wall * scale,
     "load_seconds": info.get("load_seconds", 0),
     "evals_per_camera_ray": st["density_evaluations"] / cam,
     "segments_per_camera_ray": st["segments"] / cam,
@@ -90,9 +99,11 @@ rows = [json.loads(l) for l in open(sys.argv[1])]
 print("hall benchmark: %s, %s spp (reference: octree, %s spp, another seed)" % (sys.argv[4], sys.argv[2], sys.argv[3]))
 print("evaluations and segments count every ray of a sample (camera, alpha, shadow, indirect) per camera ray")
 print("wall s: the whole haze render process (load, build, render, write); render s: haze's own figure")
+print("accel*: rendered at fewer spp; its seconds are scaled to the others' spp, its RMSE is at its own spp")
+print("octreeT<T>: the octree with render.octree.threshold T")
 hdr = ("N", "accel", "wall s", "render s", "evals/ray", "segs/ray", "evals/seg", "RMSE", "build s", "MB",
        "nodes|cells")
-fmt = "%6s %-7s %7s %9s %10s %9s %9s %9s %8s %8s %12s"
+fmt = "%6s %-12s %7s %9s %10s %9s %9s %9s %8s %8s %12s"
 print(fmt % hdr)
 for r in rows:
     if r.get("skipped"):

@@ -63,7 +63,12 @@ int trk_free_flight(const hz_scene *s, const aggregate *a, const ray3 *r, float 
 
 float trk_transmittance(const hz_scene *s, const aggregate *a, const ray3 *r, float tmax, int cls, int light,
                         rng *g, trk_counters *c) {
-    int links = light >= 0 && s->any_links;
+    return trk_transmittance_with(s, a, r, tmax, cls, light, 1, g, c);
+}
+
+float trk_transmittance_with(const hz_scene *s, const aggregate *a, const ray3 *r, float tmax, int cls, int light,
+                             int use_minorant, rng *g, trk_counters *c) {
+    int links = (light >= 0 && s->any_links) || !use_minorant;
     walker w;
     w.include_empty = 0;
     walk_begin(&w, a, r, 0.0f, tmax, cls);

@@ -25,6 +25,11 @@ int trk_free_flight(const hz_scene *s, const aggregate *a, const ray3 *r, float 
 float trk_transmittance(const hz_scene *s, const aggregate *a, const ray3 *r, float tmax, int cls, int light,
                         rng *g, trk_counters *c);
 
+/* The same with the control variate switchable (0: plain ratio tracking everywhere), for
+   the bench that measures the per-segment rule. */
+float trk_transmittance_with(const hz_scene *s, const aggregate *a, const ray3 *r, float tmax, int cls, int light,
+                             int use_minorant, rng *g, trk_counters *c);
+
 /* Summed extinction at p of the segment's volumes visible to cls (and linked to light, if
    light >= 0). */
 float trk_extinction(const hz_scene *s, const seg *sg, vec3 p, int cls, int light, trk_counters *c);
