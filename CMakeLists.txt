@@ -30,12 +30,20 @@ find_library(OPENEXR_CORE_LIB NAMES OpenEXRCore OpenEXRCore-3_1 REQUIRED)
 find_path(STB_INCLUDE stb_image_write.h PATH_SUFFIXES stb REQUIRED)
 find_library(STB_LIB NAMES stb REQUIRED)
 find_library(MATH_LIB m)
+pkg_check_modules(ZLIB REQUIRED IMPORTED_TARGET zlib)
+pkg_check_modules(BLOSC REQUIRED IMPORTED_TARGET blosc)
+# Embree 3 ships no pkg-config file on Debian; Assimp does.
+find_path(EMBREE3_INCLUDE embree3/rtcore.h REQUIRED)
+find_library(EMBREE3_LIB NAMES embree3 REQUIRED)
+pkg_check_modules(ASSIMP REQUIRED IMPORTED_TARGET assimp)
 
 file(GLOB HAZE_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.c)
 add_library(haze STATIC ${HAZE_SOURCES})
 target_include_directories(haze PUBLIC ${CMAKE_SOURCE_DIR}/include ${CMAKE_SOURCE_DIR}/src
                            PRIVATE ${OPENEXR_CORE_INCLUDE} ${STB_INCLUDE})
-target_link_libraries(haze PUBLIC PkgConfig::JANSSON ${OPENEXR_CORE_LIB} ${STB_LIB} Threads::Threads ${MATH_LIB})
+target_include_directories(haze SYSTEM PRIVATE ${EMBREE3_INCLUDE})
+target_link_libraries(haze PUBLIC PkgConfig::JANSSON ${OPENEXR_CORE_LIB} ${STB_LIB} Threads::Threads ${MATH_LIB}
+                      PkgConfig::ZLIB PkgConfig::BLOSC PRIVATE ${EMBREE3_LIB} PkgConfig::ASSIMP)
 target_compile_definitions(haze PRIVATE _POSIX_C_SOURCE=200809L)
 set_target_properties(haze PROPERTIES OUTPUT_NAME haze)
 

@@ -7,6 +7,8 @@
 #include "accel.h"
 #include "film.h"
 #include "light.h"
+#include "nanovdb.h"
+#include "surface.h"
 #include "render.h"
 #include "volume.h"
 
@@ -36,12 +38,16 @@ hz_status hz_scene_load(const char *path, const hz_overrides *ov, hz_scene **out
     hz_status st = scene_load_json(s, path, err);
     if (st == HZ_OK && ov) st = scene_apply_overrides(s, ov, err);
     for (int i = 0; st == HZ_OK && i < s->nvolumes; ++i) {
-        st = vol_prepare(&s->volumes[i], err);
+        volume *v = &s->volumes[i];
+        st = vol_prepare(v, err);
         if (st != HZ_OK) {
             char msg[sizeof err->message];
             snprintf(msg, sizeof msg, "%s", err->message);
             hz_errorf(err, st, "%s: volumes[%d]: %s", path, i, msg);
+            break;
         }
+        long long nan = v->density.type == DENS_NANOVDB ? nvdb_nan_count(&v->density) : 0;
+        if (nan) scene_warn(s, "%s: volumes[%d]: %s: %lld NaN or infinite voxels read as 0", path, i, v->density.file, nan);
     }
     for (int i = 0; st == HZ_OK && i < s->nvolumes; ++i) {
         volume *v = &s->volumes[i];
@@ -58,6 +64,11 @@ hz_status hz_scene_load(const char *path, const hz_overrides *ov, hz_scene **out
     }
     s->load_seconds = now_seconds() - t0;
     if (st == HZ_OK) st = accel_build_all(s, s->render.threads, err);
+    if (st == HZ_OK && (st = surf_build(&s->surfaces, s, err)) != HZ_OK) {
+        char msg[sizeof err->message];
+        snprintf(msg, sizeof msg, "%s", err->message);
+        hz_errorf(err, st, "%s: shapes: %s", path, msg);
+    }
     if (st == HZ_OK) st = light_prepare(s, err);
     if (st == HZ_OK) light_prepare_selection(s, s->naggregates > 0 ? s->aggregates[0].bounds : box_empty());
     if (st == HZ_OK) st = film_create(&s->film, s->render.width, s->render.height, s->render.aovs, err);
@@ -76,6 +87,8 @@ void hz_scene_free(hz_scene *s) {
         s->volumes[i].linked = NULL;
     }
     light_free_all(s);
+    surf_free(s->surfaces);
+    s->surfaces = NULL;
     scene_free_contents(s);
     free(s);
 }

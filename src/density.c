@@ -3,6 +3,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include "density.h"
+#include "nanovdb.h"
 #include "scene.h"
 
 /* ---------------------------------------------------------------- noise */
@@ -54,6 +55,57 @@ static inline float noise_shape(const dens_field *f, vec3 p) {
     vec3 c = box_center(f->bounds), h = v3_scale(box_size(f->bounds), 0.5f);
     vec3 q = v3((p.x - c.x) / h.x, (p.y - c.y) / h.y, (p.z - c.z) / h.z);
     return 1.0f - v3_dot(q, q);
+}
+
+/* Range of one octave's value noise over the lattice-space box [a, b]: the interpolation
+   weights are convex, so inside a lattice cell the noise lies between its corner values;
+   boxes spanning many cells fall back to the value at the centre plus the slope bound. */
+static void octave_range(vec3 a, vec3 b, uint32_t seed, float *lo, float *hi) {
+    int x0 = (int)floorf(a.x), y0 = (int)floorf(a.y), z0 = (int)floorf(a.z);
+    int x1 = (int)floorf(b.x) + 1, y1 = (int)floorf(b.y) + 1, z1 = (int)floorf(b.z) + 1;
+    long cells = (long)(x1 - x0) * (y1 - y0) * (z1 - z0);
+    if (cells <= 64) {
+        float mn = 1, mx = -1;
+        for (int k = z0; k <= z1; ++k)
+            for (int j = y0; j <= y1; ++j)
+                for (int i = x0; i <= x1; ++i) {
+                    float v = lattice(i, j, k, seed);
+                    mn = v < mn ? v : mn;
+                    mx = v > mx ? v : mx;
+                }
+        *lo = mn;
+        *hi = mx;
+        return;
+    }
+    *lo = -1;
+    *hi = 1;
+}
+
+/* Conservative range of dens_fbm over a local box: per octave the tighter of the lattice
+   corner bound and the Lipschitz bound about the box centre. */
+static void fbm_range(const dens_field *f, box3 b, float *lo, float *hi) {
+    float amp = 1, norm = 0, freq = f->frequency, slo = 0, shi = 0;
+    float half = 0.5f * box_diag(b);
+    for (int o = 0; o < f->octaves; ++o) {
+        vec3 off = v3(17.3f * (float)o, -9.1f * (float)o, 4.7f * (float)o);
+        vec3 qa = v3_add(v3_scale(b.lo, freq), off), qb = v3_add(v3_scale(b.hi, freq), off);
+        uint32_t seed = f->seed + (uint32_t)o * 1013u;
+        float olo, ohi;
+        octave_range(qa, qb, seed, &olo, &ohi);
+        float r = 2.0f * FADE_SLOPE * 1.7320508f * freq * half * 1.001f;
+        if (r < ohi - olo) {
+            float c = value_noise(v3_scale(v3_add(qa, qb), 0.5f), seed);
+            olo = fmaxf(olo, c - r);
+            ohi = fminf(ohi, c + r);
+        }
+        slo += amp * olo;
+        shi += amp * ohi;
+        norm += amp;
+        amp *= 0.5f;
+        freq *= 2.0f;
+    }
+    *lo = slo / norm;
+    *hi = shi / norm;
 }
 
 static inline float noise_density(const dens_field *f, float shape, float fbm) {
@@ -185,6 +237,7 @@ float dens_eval(const dens_field *f, vec3 p) {
         return f->value * (s <= 0 ? 0 : (s >= 1 ? 1 : s));
     }
     case DENS_DENSE: return box_inside(f->bounds, p) ? dense_eval(f, p) : 0.0f;
+    case DENS_NANOVDB: return nvdb_grid_sample(f->vdb, p);
     case DENS_NOISE:
         if (!box_inside(f->bounds, p)) return 0.0f;
         return noise_density(f, noise_shape(f, p), dens_fbm(f, p));
@@ -221,6 +274,10 @@ void dens_range(const dens_field *f, box3 b, float *lo, float *hi) {
         dense_range(f, in, lo, hi);
         if (!covered) *lo = 0;
         return;
+    case DENS_NANOVDB:
+        nvdb_grid_range(f->vdb, in, lo, hi);
+        if (!covered) *lo = 0;
+        return;
     case DENS_NOISE: {
         /* exact range of the shape term over the box, plus |fbm(p) - fbm(c)| <= L·|p - c| */
         vec3 c = box_center(f->bounds), h = v3_scale(box_size(f->bounds), 0.5f);
@@ -234,13 +291,8 @@ void dens_range(const dens_field *f, box3 b, float *lo, float *hi) {
             smax += fmaxf(q0 * q0, q1 * q1);
         }
         float shape_hi = 1 - smin, shape_lo = 1 - smax;
-        float r = f->lipschitz * 0.5f * box_diag(in);
-        float nlo = -1, nhi = 1;
-        if (r < 2) {
-            float fc = dens_fbm(f, box_center(in));
-            nlo = fmaxf(-1, fc - r);
-            nhi = fminf(1, fc + r);
-        }
+        float nlo, nhi;
+        fbm_range(f, in, &nlo, &nhi);
         const float eps = 1e-4f; /* float rounding of the evaluations */
         *hi = noise_density(f, shape_hi + eps, nhi + eps);
         *lo = covered ? noise_density(f, shape_lo - eps, nlo - eps) : 0.0f;
@@ -252,21 +304,12 @@ void dens_range(const dens_field *f, box3 b, float *lo, float *hi) {
 
 hz_status dens_prepare(dens_field *f, hz_error *err) {
     if (f->type == DENS_DENSE) return build_pyramid(f, err);
-    if (f->type == DENS_NOISE) {
-        /* per-axis slope of one octave <= 2·FADE_SLOPE per lattice unit */
-        float l = 0, amp = 1, norm = 0, freq = f->frequency;
-        for (int o = 0; o < f->octaves; ++o) {
-            l += amp * freq;
-            norm += amp;
-            amp *= 0.5f;
-            freq *= 2.0f;
-        }
-        f->lipschitz = 2.0f * FADE_SLOPE * sqrtf(3.0f) * l / norm * 1.001f;
-    }
+    if (f->type == DENS_NANOVDB) return nvdb_dens_open(f, err);
     return HZ_OK;
 }
 
 void dens_free(dens_field *f) {
+    if (f->type == DENS_NANOVDB) nvdb_dens_close(f);
     free(f->values);
     f->values = NULL;
     for (int l = 1; l < 24; ++l) {

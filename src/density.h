@@ -30,7 +30,6 @@ typedef struct dens_field {
     uint32_t seed;      /* noise */
     float coverage;     /* noise: 0..1, the fraction of the shape that is filled */
     float sharpness;    /* noise: contrast of the density edge, > 0 */
-    float lipschitz;    /* noise: bound of |grad fbm|, per local unit */
     char *file;         /* dense / nanovdb: source file (owned) */
     char grid[64];      /* nanovdb grid name */
     void *vdb;          /* nanovdb: reader state (nanovdb issue) */

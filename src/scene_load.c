@@ -1224,8 +1224,6 @@ static hz_status unsupported(ctx *c, const char *feature, const char *fmt, ...) 
    (motion blur has one line per place that can move). */
 static hz_status reject_unsupported(ctx *c) {
     const hz_scene *s = c->s;
-    if (s->nshapes > 0) return unsupported(c, "surface geometry", "shapes[0]");
-    for (int i = 0; i < s->nvolumes; ++i) if (s->volumes[i].density.type == DENS_NANOVDB) return unsupported(c, "the nanovdb density type", "volumes[%d].density.type", i);
     for (int i = 0; i < s->nvolumes; ++i) if (s->volumes[i].emit.type == EMIT_GRID || s->volumes[i].emit.type == EMIT_BLACKBODY) return unsupported(c, "emission from a grid", "volumes[%d].emission", i);
     if (s->cam.xf.n > 1) return unsupported(c, "motion blur", "camera.motion");
     for (int i = 0; i < s->nshapes; ++i) if (s->shapes[i].xf.n > 1) return unsupported(c, "motion blur", "shapes[%d].motion", i);

@@ -338,11 +338,6 @@ static void test_errors(void) {
 }
 
 static void test_unsupported(void) {
-    char nvdb[4096], json[8192];
-    snprintf(nvdb, sizeof nvdb, "%s/test_scene_load_dummy.nvdb", HZ_BUILD_DIR);
-    write_file(nvdb, "x", 1);
-    snprintf(json, sizeof json, HEAD "\"volumes\": [{\"density\": {\"type\": \"nanovdb\", \"file\": \"%s\"}}]}", nvdb);
-    expect_error("nanovdb", json, HZ_ERR_UNSUPPORTED, "volumes[0].density.type: the nanovdb density type is not supported yet");
     expect_error("space", HEAD "\"render\": {\"octree\": {\"space\": \"camera\"}}}", HZ_ERR_UNSUPPORTED,
                  "render.octree.space: a camera-space octree");
     expect_error("camera_motion",

@@ -1,0 +1,1382 @@
+/* nanovdb: reads NanoVDB files (segments, ZIP/BLOSC blobs, memory-mapped raw grids), checks
+   the tree once at load, samples grids trilinearly and answers conservative range(box)
+   queries from the per-node min/max; also the blackbody table for temperature emission. */
+#include <errno.h>
+#include <fcntl.h>
+#include <pthread.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
+#include <blosc.h>
+#include <zlib.h>
+#include "nanovdb.h"
+#include "scene.h"
+
+/* PNanoVDB reads through this buffer type instead of its own (a uint32_t pointer): reads go
+   through memcpy, so a grid may sit at any byte of a memory-mapped file (nanovdb_convert
+   writes uncompressed grids at odd offsets), and every read is bounds-checked (a corrupt
+   offset reads 0 instead of faulting). The word masking matches PNanoVDB's own buffer. */
+#define PNANOVDB_C
+#define PNANOVDB_BUF_CUSTOM
+typedef struct pnanovdb_buf_t {
+    const unsigned char *data;
+    uint64_t size;
+} pnanovdb_buf_t;
+typedef uint32_t pnanovdb_grid_type_t;
+#define PNANOVDB_GRID_TYPE_GET(grid_typeIn, nameIn) pnanovdb_grid_type_constants[grid_typeIn].nameIn
+static inline uint32_t pnanovdb_buf_read_uint32(pnanovdb_buf_t buf, uint64_t byte_offset) {
+    uint64_t o = byte_offset & ~(uint64_t)3;
+    uint32_t v = 0;
+    if (o < buf.size && buf.size - o >= 4) memcpy(&v, buf.data + o, 4);
+    return v;
+}
+static inline uint64_t pnanovdb_buf_read_uint64(pnanovdb_buf_t buf, uint64_t byte_offset) {
+    uint64_t o = byte_offset & ~(uint64_t)7;
+    uint64_t v = 0;
+    if (o < buf.size && buf.size - o >= 8) memcpy(&v, buf.data + o, 8);
+    return v;
+}
+#include <nanovdb/PNanoVDB.h>
+
+/* ---------------------------------------------------------------- the grid */
+
+/* An upper or lower node, summarised at load. */
+typedef struct node_info {
+    uint64_t off;    /* byte offset of the node in the grid */
+    int32_t bb[6];   /* index bbox of its active voxels and tiles (lo > hi when none) */
+    float lo, hi;    /* its stored min/max, widened to bound its (sanitised) values, >= 0 */
+    int full;        /* every voxel in it is active */
+} node_info;
+
+/* A leaf whose stored statistics do not bound its values (or are not used: vec3 grids). */
+typedef struct leaf_fix {
+    uint64_t off;
+    float lo, hi;
+} leaf_fix;
+
+struct nvdb_grid {
+    char *path;              /* for messages (owned) */
+    char name[256];
+    void *map;               /* the mapped file, kept for uncompressed grids */
+    size_t map_len;
+    unsigned char *mem;      /* a decompressed grid (owned) */
+    pnanovdb_buf_t buf;      /* the grid's bytes, from its header on */
+    pnanovdb_grid_type_t type;
+    uint32_t cls;
+    int vec;                 /* Vec3f / Vec3d */
+    int fp_bits;             /* Fp4/8/16: bits per value; FpN: -1; else 0 */
+    pnanovdb_root_handle_t root;
+    xform to_world, to_index;
+    int32_t bb[6];           /* active voxels, index space */
+    vec3 ulo, uhi;           /* bb dilated by one voxel, index space: sampling support */
+    box3 bounds;             /* grid-world */
+    float lo, hi;            /* of the whole grid (widened) */
+    uint64_t active;
+    long long nonfinite;
+    int widened;
+    int nnodes;
+    node_info *nodes;        /* sorted by off */
+    int nfix;
+    leaf_fix *fix;           /* sorted by off */
+};
+
+static const char *const type_names[PNANOVDB_GRID_TYPE_END] = {
+    "unknown", "float", "double", "int16", "int32", "int64", "vec3f", "vec3d", "mask", "half",
+    "uint32", "bool", "rgba8", "fp4", "fp8", "fp16", "fpn", "vec4f", "vec4d", "index"};
+static const char *const class_names[PNANOVDB_GRID_CLASS_END] = {
+    "unknown", "level set", "fog volume", "staggered", "point index",
+    "point data", "topology", "voxel volume", "index"};
+
+static hz_status fail(hz_error *err, hz_status code, const char *path, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 4, 5)))
+#endif
+    ;
+
+/* "<path>: <message>" */
+static hz_status fail(hz_error *err, hz_status code, const char *path, const char *fmt, ...) {
+    char msg[900];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    va_end(ap);
+    hz_errorf(err, code, "%s: %s", path, msg);
+    return code;
+}
+
+static float half_to_float(uint16_t h) {
+    uint32_t s = (uint32_t)(h >> 15) << 31, e = (h >> 10) & 31u, m = h & 1023u, bits;
+    if (e == 0) {
+        float f = ldexpf((float)m, -24);
+        return s ? -f : f;
+    }
+    bits = e == 31 ? (s | 0x7f800000u | (m << 13)) : (s | ((e + 112u) << 23) | (m << 13));
+    float f;
+    memcpy(&f, &bits, 4);
+    return f;
+}
+
+/* a value as density reads it: NaN, infinities and negatives are 0 */
+static inline float clean(float v) { return v > 0 && v <= FLT_MAX ? v : 0.0f; }
+
+/* a double as the float just above / below it: statistics must not round inwards */
+static inline float f_up(double v) {
+    float f = (float)v;
+    return (double)f < v ? nextafterf(f, INFINITY) : f;
+}
+static inline float f_down(double v) {
+    float f = (float)v;
+    return (double)f > v ? nextafterf(f, -INFINITY) : f;
+}
+
+static inline pnanovdb_address_t addr(uint64_t off) {
+    pnanovdb_address_t a = {off};
+    return a;
+}
+
+/* ---------------------------------------------------------------- reading values */
+
+/* Scalar value at an address found for ijk at a level (0 leaf .. 3 root tile). */
+static inline float scalar_at(const nvdb_grid *g, pnanovdb_address_t a, uint32_t level,
+                              const pnanovdb_coord_t *ijk) {
+    switch (g->type) {
+    case PNANOVDB_GRID_TYPE_FLOAT: return pnanovdb_read_float(g->buf, a);
+    case PNANOVDB_GRID_TYPE_DOUBLE: return (float)pnanovdb_read_double(g->buf, a);
+    case PNANOVDB_GRID_TYPE_HALF: return half_to_float((uint16_t)pnanovdb_read_half(g->buf, a));
+    case PNANOVDB_GRID_TYPE_FP4: return pnanovdb_root_fp4_read_float(g->buf, a, ijk, level);
+    case PNANOVDB_GRID_TYPE_FP8: return pnanovdb_root_fp8_read_float(g->buf, a, ijk, level);
+    case PNANOVDB_GRID_TYPE_FP16: return pnanovdb_root_fp16_read_float(g->buf, a, ijk, level);
+    case PNANOVDB_GRID_TYPE_FPN: return pnanovdb_root_fpn_read_float(g->buf, a, ijk, level);
+    default: return 0.0f;
+    }
+}
+
+static inline vec3 vec_at(const nvdb_grid *g, pnanovdb_address_t a) {
+    if (g->type == PNANOVDB_GRID_TYPE_VEC3D)
+        return v3((float)pnanovdb_read_double(g->buf, a),
+                  (float)pnanovdb_read_double(g->buf, pnanovdb_address_offset(a, 8)),
+                  (float)pnanovdb_read_double(g->buf, pnanovdb_address_offset(a, 16)));
+    return v3(pnanovdb_read_float(g->buf, a), pnanovdb_read_float(g->buf, pnanovdb_address_offset(a, 4)),
+              pnanovdb_read_float(g->buf, pnanovdb_address_offset(a, 8)));
+}
+
+static inline vec3 clean_vec(vec3 v) {
+    return isfinite(v.x) && isfinite(v.y) && isfinite(v.z) ? v : v3s(0);
+}
+
+/* Looks ijk up; returns 0 when the voxel is inactive (or beyond every tile), else 1 with
+   its address and level. */
+static inline int lookup(const nvdb_grid *g, pnanovdb_readaccessor_t *acc, const pnanovdb_coord_t *ijk,
+                         pnanovdb_address_t *a, uint32_t *level) {
+    *a = pnanovdb_readaccessor_get_value_address_and_level(g->type, g->buf, acc, ijk, level);
+    switch (*level) {
+    case 0: return pnanovdb_leaf_get_value_mask(g->buf, acc->leaf, pnanovdb_leaf_coord_to_offset(ijk));
+    case 1: return pnanovdb_lower_get_value_mask(g->buf, acc->lower, pnanovdb_lower_coord_to_offset(ijk));
+    case 2: return pnanovdb_upper_get_value_mask(g->buf, acc->upper, pnanovdb_upper_coord_to_offset(ijk));
+    case 3: {
+        pnanovdb_root_tile_handle_t t = pnanovdb_root_find_tile(g->type, g->buf, g->root, ijk);
+        return !pnanovdb_address_is_null(t.address) && pnanovdb_root_tile_get_state(g->buf, t) != 0;
+    }
+    default: return 0; /* background */
+    }
+}
+
+static inline float voxel(const nvdb_grid *g, pnanovdb_readaccessor_t *acc, int i, int j, int k) {
+    pnanovdb_coord_t ijk = {i, j, k};
+    pnanovdb_address_t a;
+    uint32_t level;
+    if (!lookup(g, acc, &ijk, &a, &level)) return 0.0f;
+    if (g->vec) return v3_len(clean_vec(vec_at(g, a)));
+    return clean(scalar_at(g, a, level, &ijk));
+}
+
+static inline vec3 voxel_vec(const nvdb_grid *g, pnanovdb_readaccessor_t *acc, int i, int j, int k) {
+    pnanovdb_coord_t ijk = {i, j, k};
+    pnanovdb_address_t a;
+    uint32_t level;
+    if (!lookup(g, acc, &ijk, &a, &level)) return v3s(0);
+    if (g->vec) return clean_vec(vec_at(g, a));
+    return v3(clean(scalar_at(g, a, level, &ijk)), 0, 0);
+}
+
+/* ---------------------------------------------------------------- node statistics */
+
+static double stat_at(const nvdb_grid *g, uint64_t off) {
+    if (g->type == PNANOVDB_GRID_TYPE_DOUBLE) return pnanovdb_read_double(g->buf, addr(off));
+    if (g->type == PNANOVDB_GRID_TYPE_HALF) return half_to_float((uint16_t)pnanovdb_read_half(g->buf, addr(off)));
+    return pnanovdb_read_float(g->buf, addr(off));
+}
+
+static int leaf_bits(const nvdb_grid *g, uint64_t off) {
+    if (g->fp_bits >= 0) return g->fp_bits;
+    uint32_t flags = pnanovdb_read_uint32(g->buf, addr(off + PNANOVDB_LEAF_OFF_BBOX_DIF_AND_FLAGS)) >> 24;
+    return 1 << (flags >> 5);
+}
+
+/* The leaf's stored min/max as numbers. Quantised (Fp) leaves store their statistics as
+   16-bit codes rounded to the nearest step (and their voxels may be dithered), so one
+   quantisation step is added each way. */
+static void leaf_stored(const nvdb_grid *g, uint64_t off, double *lo, double *hi) {
+    uint64_t omin = off + PNANOVDB_GRID_TYPE_GET(g->type, leaf_off_min);
+    uint64_t omax = off + PNANOVDB_GRID_TYPE_GET(g->type, leaf_off_max);
+    if (g->fp_bits == 0) {
+        *lo = stat_at(g, omin);
+        *hi = stat_at(g, omax);
+        return;
+    }
+    double minimum = pnanovdb_read_float(g->buf, addr(off + PNANOVDB_LEAF_OFF_VALUE_MASK + 64));
+    double quantum = pnanovdb_read_float(g->buf, addr(off + PNANOVDB_LEAF_OFF_VALUE_MASK + 68));
+    double cmin = (uint16_t)pnanovdb_read_half(g->buf, addr(omin));
+    double cmax = (uint16_t)pnanovdb_read_half(g->buf, addr(omax));
+    double top = (double)((1u << leaf_bits(g, off)) - 1u);
+    *lo = minimum + quantum * fmax(cmin - 1, 0);
+    *hi = minimum + quantum * fmin(cmax + 1, top);
+    /* PNanoVDB dequantises in float: allow for its rounding */
+    *lo -= fabs(*lo) * 1e-6;
+    *hi += fabs(*hi) * 1e-6;
+}
+
+static int cmp_node(const void *a, const void *b) {
+    uint64_t x = ((const node_info *)a)->off, y = ((const node_info *)b)->off;
+    return x < y ? -1 : x > y;
+}
+static int cmp_fix(const void *a, const void *b) {
+    uint64_t x = ((const leaf_fix *)a)->off, y = ((const leaf_fix *)b)->off;
+    return x < y ? -1 : x > y;
+}
+
+static const node_info *find_node(const nvdb_grid *g, uint64_t off) {
+    int a = 0, b = g->nnodes - 1;
+    while (a <= b) {
+        int m = (a + b) >> 1;
+        if (g->nodes[m].off == off) return &g->nodes[m];
+        if (g->nodes[m].off < off) a = m + 1; else b = m - 1;
+    }
+    return NULL;
+}
+
+/* Query-time [lo, hi] of a leaf: a load-time fix, or the stored statistics. */
+static void leaf_range(const nvdb_grid *g, uint64_t off, float *lo, float *hi) {
+    int a = 0, b = g->nfix - 1;
+    while (a <= b) {
+        int m = (a + b) >> 1;
+        if (g->fix[m].off == off) {
+            *lo = g->fix[m].lo;
+            *hi = g->fix[m].hi;
+            return;
+        }
+        if (g->fix[m].off < off) a = m + 1; else b = m - 1;
+    }
+    double l, h;
+    leaf_stored(g, off, &l, &h);
+    *lo = clean(f_down(l));
+    *hi = clean(f_up(h));
+}
+
+static int leaf_full(const nvdb_grid *g, uint64_t off) {
+    for (int w = 0; w < 16; ++w)
+        if (pnanovdb_read_uint32(g->buf, addr(off + PNANOVDB_LEAF_OFF_VALUE_MASK + 4u * (uint32_t)w)) != 0xffffffffu)
+            return 0;
+    return 1;
+}
+
+/* ---------------------------------------------------------------- the load-time pass */
+
+/* Running summary of a subtree's active values. */
+typedef struct summary {
+    float lo, hi;
+    int32_t bb[6];
+    int full;
+    uint64_t active;
+} summary;
+
+static void sum_init(summary *s) {
+    s->lo = FLT_MAX;
+    s->hi = 0;
+    s->bb[0] = s->bb[1] = s->bb[2] = INT32_MAX;
+    s->bb[3] = s->bb[4] = s->bb[5] = INT32_MIN;
+    s->full = 1;
+    s->active = 0;
+}
+static void sum_box(summary *s, int32_t x, int32_t y, int32_t z, int32_t dim) {
+    int32_t c[3] = {x, y, z};
+    for (int a = 0; a < 3; ++a) {
+        if (c[a] < s->bb[a]) s->bb[a] = c[a];
+        if (c[a] + (dim - 1) > s->bb[a + 3]) s->bb[a + 3] = c[a] + (dim - 1);
+    }
+}
+static void sum_merge(summary *d, const summary *s) {
+    d->lo = fminf(d->lo, s->lo);
+    d->hi = fmaxf(d->hi, s->hi);
+    for (int a = 0; a < 3; ++a) {
+        if (s->bb[a] < d->bb[a]) d->bb[a] = s->bb[a];
+        if (s->bb[a + 3] > d->bb[a + 3]) d->bb[a + 3] = s->bb[a + 3];
+    }
+    d->full &= s->full;
+    d->active += s->active;
+}
+
+typedef struct scanner {
+    nvdb_grid *g;
+    hz_error *err;
+    hz_status st;
+    uint64_t count[3], limit[3]; /* leaf, lower, upper nodes visited and allowed */
+    int capnodes, capfix;
+} scanner;
+
+static int corrupt(scanner *sc, const char *what, uint64_t off) {
+    if (sc->st == HZ_OK)
+        sc->st = fail(sc->err, HZ_ERR_INVALID, sc->g->path, "grid \"%s\" is corrupt (%s at byte %llu of the grid)",
+                      sc->g->name, what, (unsigned long long)off);
+    return 0;
+}
+
+static int nomem(scanner *sc) {
+    if (sc->st == HZ_OK) sc->st = fail(sc->err, HZ_ERR_NOMEM, sc->g->path, "out of memory reading the grid tree");
+    return 0;
+}
+
+static int fits(const nvdb_grid *g, uint64_t off, uint64_t size) {
+    return off >= PNANOVDB_GRID_SIZE + PNANOVDB_TREE_SIZE && off < g->buf.size && g->buf.size - off >= size;
+}
+
+static int push_fix(scanner *sc, uint64_t off, float lo, float hi) {
+    nvdb_grid *g = sc->g;
+    if (g->nfix == sc->capfix) {
+        int cap = sc->capfix ? 2 * sc->capfix : 64;
+        leaf_fix *p = realloc(g->fix, (size_t)cap * sizeof *p);
+        if (!p) return nomem(sc);
+        g->fix = p;
+        sc->capfix = cap;
+    }
+    g->fix[g->nfix++] = (leaf_fix){off, lo, hi};
+    return 1;
+}
+
+static int push_node(scanner *sc, uint64_t off, const summary *s) {
+    nvdb_grid *g = sc->g;
+    if (g->nnodes == sc->capnodes) {
+        int cap = sc->capnodes ? 2 * sc->capnodes : 16;
+        node_info *p = realloc(g->nodes, (size_t)cap * sizeof *p);
+        if (!p) return nomem(sc);
+        g->nodes = p;
+        sc->capnodes = cap;
+    }
+    node_info *n = &g->nodes[g->nnodes++];
+    n->off = off;
+    memcpy(n->bb, s->bb, sizeof n->bb);
+    n->lo = s->active ? s->lo : 0;
+    n->hi = s->hi;
+    n->full = s->full;
+    return 1;
+}
+
+/* Widens a summary by a node's stored min/max where they are usable, and counts a node
+   whose statistics failed to bound its values. */
+static void widen(nvdb_grid *g, summary *s, double slo, double shi) {
+    if (!s->active) {
+        s->lo = s->hi = 0;
+        return;
+    }
+    int usable = isfinite(slo) && isfinite(shi);
+    if (!usable || slo > s->lo || shi < s->hi) ++g->widened;
+    if (usable) {
+        s->lo = fminf(s->lo, clean(f_down(slo)));
+        s->hi = fmaxf(s->hi, clean(f_up(shi)));
+    }
+}
+
+/* A tile's value as density reads it; *bad is set when it is NaN or infinite. */
+static float tile_read(const nvdb_grid *g, uint64_t off, int *bad) {
+    pnanovdb_coord_t any = {0, 0, 0};
+    if (g->vec) {
+        vec3 v = vec_at(g, addr(off));
+        if (!(isfinite(v.x) && isfinite(v.y) && isfinite(v.z))) { *bad = 1; return 0; }
+        return v3_len(v);
+    }
+    float v = scalar_at(g, addr(off), 1, &any);
+    if (!isfinite(v)) { *bad = 1; return 0; }
+    return clean(v);
+}
+
+static float tile_value(nvdb_grid *g, uint64_t off) {
+    int bad = 0;
+    float v = tile_read(g, off, &bad);
+    g->nonfinite += bad;
+    return v;
+}
+
+static float tile_query(const nvdb_grid *g, uint64_t off) {
+    int bad = 0;
+    return tile_read(g, off, &bad);
+}
+
+static int scan_leaf(scanner *sc, uint64_t off, int32_t ox, int32_t oy, int32_t oz, summary *parent) {
+    nvdb_grid *g = sc->g;
+    if (++sc->count[0] > sc->limit[0]) return corrupt(sc, "more leaf nodes than the tree header counts", off);
+    uint64_t size = PNANOVDB_GRID_TYPE_GET(g->type, leaf_size);
+    if (g->fp_bits) {
+        if (!fits(g, off, 96)) return corrupt(sc, "a leaf node beyond the grid", off);
+        int bits = leaf_bits(g, off);
+        if (bits > 16) return corrupt(sc, "a leaf node of more than 16 bits a value", off);
+        size = 96 + 64 * (uint64_t)bits;
+    }
+    if (!fits(g, off, size)) return corrupt(sc, "a leaf node beyond the grid", off);
+    uint64_t table = off + PNANOVDB_GRID_TYPE_GET(g->type, leaf_off_table);
+    uint32_t stride = PNANOVDB_GRID_TYPE_GET(g->type, value_stride_bits) / 8;
+    summary s;
+    sum_init(&s);
+    for (uint32_t w = 0; w < 16; ++w) {
+        uint32_t mask = pnanovdb_read_uint32(g->buf, addr(off + PNANOVDB_LEAF_OFF_VALUE_MASK + 4u * w));
+        if (mask != 0xffffffffu) s.full = 0;
+        for (uint32_t b = 0; mask && b < 32; ++b) {
+            if (!(mask >> b & 1u)) continue;
+            uint32_t n = w * 32 + b;
+            pnanovdb_coord_t ijk = {ox + (int32_t)(n >> 6), oy + (int32_t)(n >> 3 & 7u), oz + (int32_t)(n & 7u)};
+            float v;
+            if (g->vec) {
+                vec3 x = vec_at(g, addr(table + (uint64_t)stride * n));
+                v = isfinite(x.x) && isfinite(x.y) && isfinite(x.z) ? v3_len(x) : NAN;
+            } else {
+                v = scalar_at(g, g->fp_bits ? addr(table) : addr(table + (uint64_t)stride * n), 0, &ijk);
+            }
+            if (!isfinite(v)) {
+                ++g->nonfinite;
+                v = 0;
+            }
+            v = clean(v);
+            s.lo = fminf(s.lo, v);
+            s.hi = fmaxf(s.hi, v);
+            sum_box(&s, ijk.x, ijk.y, ijk.z, 1);
+            ++s.active;
+        }
+    }
+    if (g->vec) {
+        /* NanoVDB's vector statistics are not bounds of the length: keep our own */
+        if (!s.active) s.lo = s.hi = 0;
+        if (!push_fix(sc, off, s.lo, s.hi)) return 0;
+    } else {
+        double slo, shi;
+        leaf_stored(g, off, &slo, &shi);
+        int usable = isfinite(slo) && isfinite(shi);
+        if (!s.active) {
+            s.lo = s.hi = 0;
+            if (!usable || clean((float)shi) > 0) /* an empty leaf reads 0 whatever it claims */
+                if (!push_fix(sc, off, 0, 0)) return 0;
+        } else if (!usable || slo > s.lo || shi < s.hi) {
+            ++g->widened;
+            if (usable) {
+                s.lo = fminf(s.lo, clean(f_down(slo)));
+                s.hi = fmaxf(s.hi, clean(f_up(shi)));
+            }
+            if (!push_fix(sc, off, s.lo, s.hi)) return 0;
+        } else {
+            s.lo = clean(f_down(slo)); /* what leaf_range will answer */
+            s.hi = clean(f_up(shi));
+        }
+    }
+    sum_merge(parent, &s);
+    return 1;
+}
+
+static int scan_lower(scanner *sc, uint64_t off, int32_t ox, int32_t oy, int32_t oz, summary *parent) {
+    nvdb_grid *g = sc->g;
+    if (++sc->count[1] > sc->limit[1]) return corrupt(sc, "more lower nodes than the tree header counts", off);
+    if (!fits(g, off, PNANOVDB_GRID_TYPE_GET(g->type, lower_size))) return corrupt(sc, "a lower node beyond the grid", off);
+    pnanovdb_lower_handle_t node = {addr(off)};
+    summary s;
+    sum_init(&s);
+    for (uint32_t n = 0; n < PNANOVDB_LOWER_TABLE_COUNT; ++n) {
+        int32_t cx = ox + (int32_t)(n >> 8) * 8, cy = oy + (int32_t)(n >> 4 & 15u) * 8, cz = oz + (int32_t)(n & 15u) * 8;
+        if (pnanovdb_lower_get_child_mask(g->buf, node, n)) {
+            uint64_t child = off + (uint64_t)pnanovdb_lower_get_table_child(g->type, g->buf, node, n);
+            if (!scan_leaf(sc, child, cx, cy, cz, &s)) return 0;
+        } else if (pnanovdb_lower_get_value_mask(g->buf, node, n)) {
+            float v = tile_value(g, pnanovdb_lower_get_table_address(g->type, g->buf, node, n).byte_offset);
+            s.lo = fminf(s.lo, v);
+            s.hi = fmaxf(s.hi, v);
+            sum_box(&s, cx, cy, cz, 8);
+            s.active += 512;
+        } else {
+            s.full = 0;
+        }
+    }
+    if (!g->vec)
+        widen(g, &s, stat_at(g, off + PNANOVDB_GRID_TYPE_GET(g->type, lower_off_min)),
+              stat_at(g, off + PNANOVDB_GRID_TYPE_GET(g->type, lower_off_max)));
+    else if (!s.active)
+        s.lo = s.hi = 0;
+    if (!push_node(sc, off, &s)) return 0;
+    sum_merge(parent, &s);
+    return 1;
+}
+
+static int scan_upper(scanner *sc, uint64_t off, int32_t ox, int32_t oy, int32_t oz, summary *parent) {
+    nvdb_grid *g = sc->g;
+    if (++sc->count[2] > sc->limit[2]) return corrupt(sc, "more upper nodes than the tree header counts", off);
+    if (!fits(g, off, PNANOVDB_GRID_TYPE_GET(g->type, upper_size))) return corrupt(sc, "an upper node beyond the grid", off);
+    pnanovdb_upper_handle_t node = {addr(off)};
+    summary s;
+    sum_init(&s);
+    for (uint32_t n = 0; n < PNANOVDB_UPPER_TABLE_COUNT; ++n) {
+        int32_t cx = ox + (int32_t)(n >> 10) * 128, cy = oy + (int32_t)(n >> 5 & 31u) * 128,
+                cz = oz + (int32_t)(n & 31u) * 128;
+        if (pnanovdb_upper_get_child_mask(g->buf, node, n)) {
+            uint64_t child = off + (uint64_t)pnanovdb_upper_get_table_child(g->type, g->buf, node, n);
+            if (!scan_lower(sc, child, cx, cy, cz, &s)) return 0;
+        } else if (pnanovdb_upper_get_value_mask(g->buf, node, n)) {
+            float v = tile_value(g, pnanovdb_upper_get_table_address(g->type, g->buf, node, n).byte_offset);
+            s.lo = fminf(s.lo, v);
+            s.hi = fmaxf(s.hi, v);
+            sum_box(&s, cx, cy, cz, 128);
+            s.active += 128u * 128u * 128u;
+        } else {
+            s.full = 0;
+        }
+    }
+    if (!g->vec)
+        widen(g, &s, stat_at(g, off + PNANOVDB_GRID_TYPE_GET(g->type, upper_off_min)),
+              stat_at(g, off + PNANOVDB_GRID_TYPE_GET(g->type, upper_off_max)));
+    else if (!s.active)
+        s.lo = s.hi = 0;
+    if (!push_node(sc, off, &s)) return 0;
+    sum_merge(parent, &s);
+    return 1;
+}
+
+/* origin of a root tile from its key (PNanoVDB's pnanovdb_coord_to_key, inverted) */
+static void key_origin(uint64_t key, int32_t o[3]) {
+    o[0] = (int32_t)(uint32_t)(((key >> 42) & 0x1fffffu) << 12);
+    o[1] = (int32_t)(uint32_t)(((key >> 21) & 0x1fffffu) << 12);
+    o[2] = (int32_t)(uint32_t)((key & 0x1fffffu) << 12);
+}
+
+/* Validates the tree, counts non-finite values, summarises every internal node. */
+static hz_status scan_tree(nvdb_grid *g, hz_error *err) {
+    scanner sc = {g, err, HZ_OK, {0, 0, 0}, {0, 0, 0}, 0, 0};
+    pnanovdb_grid_handle_t grid = {addr(0)};
+    pnanovdb_tree_handle_t tree = pnanovdb_grid_get_tree(g->buf, grid);
+    sc.limit[0] = pnanovdb_tree_get_node_count_leaf(g->buf, tree);
+    sc.limit[1] = pnanovdb_tree_get_node_count_lower(g->buf, tree);
+    sc.limit[2] = pnanovdb_tree_get_node_count_upper(g->buf, tree);
+    if (sc.limit[0] > g->buf.size / 96 || sc.limit[1] > g->buf.size / PNANOVDB_GRID_TYPE_GET(g->type, lower_size) ||
+        sc.limit[2] > g->buf.size / PNANOVDB_GRID_TYPE_GET(g->type, upper_size)) {
+        corrupt(&sc, "node counts larger than the grid", PNANOVDB_GRID_SIZE);
+        return sc.st;
+    }
+    uint64_t root_off = PNANOVDB_GRID_SIZE + pnanovdb_tree_get_node_offset_root(g->buf, tree);
+    uint64_t rsize = PNANOVDB_GRID_TYPE_GET(g->type, root_size), tsize = PNANOVDB_GRID_TYPE_GET(g->type, root_tile_size);
+    if (!fits(g, root_off, rsize)) {
+        corrupt(&sc, "a root node beyond the grid", root_off);
+        return sc.st;
+    }
+    g->root.address = addr(root_off);
+    uint32_t tiles = pnanovdb_root_get_tile_count(g->buf, g->root);
+    if ((g->buf.size - root_off - rsize) / tsize < tiles) {
+        corrupt(&sc, "a root table beyond the grid", root_off);
+        return sc.st;
+    }
+    summary s;
+    sum_init(&s);
+    for (uint32_t t = 0; t < tiles && sc.st == HZ_OK; ++t) {
+        pnanovdb_root_tile_handle_t tile = pnanovdb_root_get_tile(g->type, g->root, t);
+        int32_t o[3];
+        key_origin(pnanovdb_root_tile_get_key(g->buf, tile), o);
+        int64_t child = pnanovdb_root_tile_get_child(g->buf, tile);
+        if (child != 0) {
+            scan_upper(&sc, root_off + (uint64_t)child, o[0], o[1], o[2], &s);
+        } else if (pnanovdb_root_tile_get_state(g->buf, tile)) {
+            float v = tile_value(g, pnanovdb_root_tile_get_value_address(g->type, g->buf, tile).byte_offset);
+            s.lo = fminf(s.lo, v);
+            s.hi = fmaxf(s.hi, v);
+            sum_box(&s, o[0], o[1], o[2], 4096);
+            s.active += (uint64_t)4096 * 4096 * 4096;
+        }
+    }
+    if (sc.st != HZ_OK) return sc.st;
+    if (g->nnodes) qsort(g->nodes, (size_t)g->nnodes, sizeof *g->nodes, cmp_node);
+    if (g->nfix) qsort(g->fix, (size_t)g->nfix, sizeof *g->fix, cmp_fix);
+    for (int i = 1; i < g->nnodes; ++i)
+        if (g->nodes[i].off == g->nodes[i - 1].off) {
+            corrupt(&sc, "a node shared by two parents", g->nodes[i].off);
+            return sc.st;
+        }
+    g->active = s.active;
+    g->lo = s.active ? s.lo : 0;
+    g->hi = s.hi;
+    memcpy(g->bb, s.bb, sizeof g->bb);
+    return HZ_OK;
+}
+
+/* ---------------------------------------------------------------- range queries */
+
+typedef struct query {
+    int32_t lo[3], hi[3]; /* voxels, inclusive, index space */
+    float vlo, vhi;
+    float cap;            /* the grid's max: once reached with vlo == 0 nothing can change */
+} query;
+
+static inline int q_done(const query *q) { return q->vlo == 0 && q->vhi >= q->cap; }
+
+static inline void q_add(query *q, float lo, float hi) {
+    q->vlo = lo < q->vlo ? lo : q->vlo;
+    q->vhi = hi > q->vhi ? hi : q->vhi;
+}
+
+/* the query holds every active voxel of the box bb */
+static inline int q_holds(const query *q, const int32_t bb[6]) {
+    return q->lo[0] <= bb[0] && q->lo[1] <= bb[1] && q->lo[2] <= bb[2] && bb[3] <= q->hi[0] && bb[4] <= q->hi[1] &&
+           bb[5] <= q->hi[2];
+}
+static inline int q_misses(const query *q, const int32_t bb[6]) {
+    return bb[0] > q->hi[0] || bb[1] > q->hi[1] || bb[2] > q->hi[2] || bb[3] < q->lo[0] || bb[4] < q->lo[1] ||
+           bb[5] < q->lo[2];
+}
+
+/* node slot range [s0, s1] per axis of a node at origin o with 2^log2 slots of 2^shift voxels */
+static void q_slots(const query *q, const int32_t o[3], int shift, int count, int s0[3], int s1[3]) {
+    for (int a = 0; a < 3; ++a) {
+        int64_t lo = (int64_t)q->lo[a] - o[a], hi = (int64_t)q->hi[a] - o[a];
+        s0[a] = lo < 0 ? 0 : (int)(lo >> shift);
+        s1[a] = hi >= ((int64_t)count << shift) ? count - 1 : (int)(hi >> shift);
+    }
+}
+
+/* Value of voxel n of the leaf at off, as sampling reads it. */
+static float leaf_voxel(const nvdb_grid *g, uint64_t off, uint32_t n) {
+    if (!pnanovdb_leaf_get_value_mask(g->buf, (pnanovdb_leaf_handle_t){addr(off)}, n)) return 0.0f;
+    uint64_t table = off + PNANOVDB_GRID_TYPE_GET(g->type, leaf_off_table);
+    if (g->vec) return v3_len(clean_vec(vec_at(g, addr(table + (uint64_t)PNANOVDB_GRID_TYPE_GET(g->type, value_stride_bits) / 8 * n))));
+    if (g->fp_bits) {
+        pnanovdb_coord_t ijk = {(int32_t)(n >> 6), (int32_t)(n >> 3 & 7u), (int32_t)(n & 7u)};
+        return clean(scalar_at(g, addr(table), 0, &ijk));
+    }
+    return clean(scalar_at(g, addr(table + (uint64_t)PNANOVDB_GRID_TYPE_GET(g->type, value_stride_bits) / 8 * n), 0, NULL));
+}
+
+/* Most voxels a leaf query reads one by one; beyond, the leaf's statistics answer. Small
+   boxes are what the octree's deep nodes ask, and there a bound on the whole leaf (8^3
+   voxels) would stop (max - min) · diag from shrinking with the node, so the octree would
+   split to its depth limit wherever the leaf varies. */
+#define LEAF_VOXELS_READ 64
+
+static void range_leaf(const nvdb_grid *g, query *q, uint64_t off, const int32_t o[3]) {
+    int32_t a0[3], a1[3];
+    int64_t n = 1;
+    int inside = 1;
+    for (int a = 0; a < 3; ++a) {
+        a0[a] = q->lo[a] > o[a] ? q->lo[a] - o[a] : 0;
+        a1[a] = q->hi[a] < o[a] + 7 ? q->hi[a] - o[a] : 7;
+        inside &= a0[a] == 0 && a1[a] == 7;
+        n *= a1[a] - a0[a] + 1;
+    }
+    if (!inside && n <= LEAF_VOXELS_READ) {
+        for (int32_t x = a0[0]; x <= a1[0]; ++x)
+            for (int32_t y = a0[1]; y <= a1[1]; ++y)
+                for (int32_t z = a0[2]; z <= a1[2]; ++z) {
+                    float v = leaf_voxel(g, off, (uint32_t)(x << 6 | y << 3 | z));
+                    q_add(q, v, v);
+                }
+        return;
+    }
+    float lo, hi;
+    leaf_range(g, off, &lo, &hi);
+    q_add(q, leaf_full(g, off) ? lo : 0, hi);
+}
+
+/* common part of lower and upper nodes; returns 1 when the node's summary answered */
+static int range_summary(const nvdb_grid *g, query *q, uint64_t off) {
+    const node_info *ni = find_node(g, off);
+    if (!ni) { /* cannot happen after the load pass; stay conservative */
+        q_add(q, 0, g->hi);
+        return 1;
+    }
+    if (ni->bb[0] > ni->bb[3] || q_misses(q, ni->bb)) {
+        q->vlo = 0; /* no active voxel of this node in the box */
+        return 1;
+    }
+    if (q_holds(q, ni->bb)) {
+        q_add(q, ni->full ? ni->lo : 0, ni->hi);
+        return 1;
+    }
+    return 0;
+}
+
+static void range_lower(const nvdb_grid *g, query *q, uint64_t off, const int32_t o[3]) {
+    if (range_summary(g, q, off)) return;
+    pnanovdb_lower_handle_t node = {addr(off)};
+    int s0[3], s1[3];
+    q_slots(q, o, 3, 16, s0, s1);
+    for (int x = s0[0]; x <= s1[0]; ++x)
+        for (int y = s0[1]; y <= s1[1]; ++y)
+            for (int z = s0[2]; z <= s1[2]; ++z) {
+                uint32_t n = (uint32_t)(x << 8 | y << 4 | z);
+                if (pnanovdb_lower_get_child_mask(g->buf, node, n)) {
+                    int32_t co[3] = {o[0] + x * 8, o[1] + y * 8, o[2] + z * 8};
+                    range_leaf(g, q, off + (uint64_t)pnanovdb_lower_get_table_child(g->type, g->buf, node, n), co);
+                } else if (pnanovdb_lower_get_value_mask(g->buf, node, n)) {
+                    float v = tile_query(g, pnanovdb_lower_get_table_address(g->type, g->buf, node, n).byte_offset);
+                    q_add(q, v, v);
+                } else {
+                    q->vlo = 0;
+                }
+                if (q_done(q)) return;
+            }
+}
+
+static void range_upper(const nvdb_grid *g, query *q, uint64_t off, const int32_t o[3]) {
+    if (range_summary(g, q, off)) return;
+    pnanovdb_upper_handle_t node = {addr(off)};
+    int s0[3], s1[3];
+    q_slots(q, o, 7, 32, s0, s1);
+    for (int x = s0[0]; x <= s1[0]; ++x)
+        for (int y = s0[1]; y <= s1[1]; ++y)
+            for (int z = s0[2]; z <= s1[2]; ++z) {
+                uint32_t n = (uint32_t)(x << 10 | y << 5 | z);
+                if (pnanovdb_upper_get_child_mask(g->buf, node, n)) {
+                    int32_t co[3] = {o[0] + x * 128, o[1] + y * 128, o[2] + z * 128};
+                    range_lower(g, q, off + (uint64_t)pnanovdb_upper_get_table_child(g->type, g->buf, node, n), co);
+                } else if (pnanovdb_upper_get_value_mask(g->buf, node, n)) {
+                    float v = tile_query(g, pnanovdb_upper_get_table_address(g->type, g->buf, node, n).byte_offset);
+                    q_add(q, v, v);
+                } else {
+                    q->vlo = 0;
+                }
+                if (q_done(q)) return;
+            }
+}
+
+static void range_root(const nvdb_grid *g, query *q) {
+    uint32_t tiles = pnanovdb_root_get_tile_count(g->buf, g->root);
+    double qvol = 1, covered = 0;
+    for (int a = 0; a < 3; ++a) qvol *= (double)q->hi[a] - q->lo[a] + 1;
+    for (uint32_t t = 0; t < tiles && !q_done(q); ++t) {
+        pnanovdb_root_tile_handle_t tile = pnanovdb_root_get_tile(g->type, g->root, t);
+        int32_t o[3];
+        key_origin(pnanovdb_root_tile_get_key(g->buf, tile), o);
+        double part = 1;
+        for (int a = 0; a < 3; ++a) {
+            double lo = fmax(q->lo[a], o[a]), hi = fmin(q->hi[a], (double)o[a] + 4095);
+            part *= hi >= lo ? hi - lo + 1 : 0;
+        }
+        if (part == 0) continue;
+        covered += part;
+        int64_t child = pnanovdb_root_tile_get_child(g->buf, tile);
+        if (child != 0) {
+            range_upper(g, q, g->root.address.byte_offset + (uint64_t)child, o);
+        } else if (pnanovdb_root_tile_get_state(g->buf, tile)) {
+            float v = tile_query(g, pnanovdb_root_tile_get_value_address(g->type, g->buf, tile).byte_offset);
+            q_add(q, v, v);
+        } else {
+            q->vlo = 0;
+        }
+    }
+    if (covered < qvol) q->vlo = 0; /* part of the box lies beyond every tile */
+}
+
+void nvdb_grid_range(const nvdb_grid *g, box3 b, float *lo, float *hi) {
+    *lo = *hi = 0;
+    if (!g || g->active == 0 || box_is_empty(b)) return;
+    /* the index-space AABB of b: centre and half extent through the affine map */
+    const float *m = g->to_index.m;
+    vec3 c = box_center(b), e = v3_scale(box_size(b), 0.5f);
+    box3 ib;
+    float cc[3], ee[3];
+    for (int r = 0; r < 3; ++r) {
+        cc[r] = m[4 * r] * c.x + m[4 * r + 1] * c.y + m[4 * r + 2] * c.z + m[4 * r + 3];
+        ee[r] = fabsf(m[4 * r]) * e.x + fabsf(m[4 * r + 1]) * e.y + fabsf(m[4 * r + 2]) * e.z;
+    }
+    ib.lo = v3(cc[0] - ee[0], cc[1] - ee[1], cc[2] - ee[2]);
+    ib.hi = v3(cc[0] + ee[0], cc[1] + ee[1], cc[2] + ee[2]);
+    query q;
+    int outside = 0;
+    float l[3] = {ib.lo.x, ib.lo.y, ib.lo.z}, h[3] = {ib.hi.x, ib.hi.y, ib.hi.z};
+    for (int a = 0; a < 3; ++a) {
+        if (!(l[a] <= h[a])) { /* NaN box: claim everything */
+            *lo = 0;
+            *hi = g->hi;
+            return;
+        }
+        /* a point's lookup uses floor(u) and floor(u) + 1; the margin covers the rounding
+           between this box's transform and the sampler's */
+        double margin = 1e-3 + 1e-6 * fmax(fabs(l[a]), fabs(h[a]));
+        double v0 = floor((double)l[a] - margin), v1 = floor((double)h[a] + margin) + 1;
+        if (v0 < g->bb[a]) { v0 = g->bb[a]; outside = 1; }
+        if (v1 > g->bb[a + 3]) { v1 = g->bb[a + 3]; outside = 1; }
+        if (v0 > v1) return; /* no active voxel reaches the box */
+        q.lo[a] = (int32_t)v0;
+        q.hi[a] = (int32_t)v1;
+    }
+    q.vlo = FLT_MAX;
+    q.vhi = 0;
+    q.cap = g->hi;
+    if (outside) q.vlo = 0;
+    range_root(g, &q);
+    *lo = q.vlo == FLT_MAX ? 0 : q.vlo;
+    *hi = q.vhi;
+}
+
+/* ---------------------------------------------------------------- sampling */
+
+float nvdb_grid_sample(const nvdb_grid *g, vec3 p) {
+    if (!g) return 0.0f;
+    vec3 u = xf_point(&g->to_index, p);
+    if (!(u.x > g->ulo.x && u.y > g->ulo.y && u.z > g->ulo.z && u.x < g->uhi.x && u.y < g->uhi.y && u.z < g->uhi.z))
+        return 0.0f;
+    float fx = floorf(u.x), fy = floorf(u.y), fz = floorf(u.z);
+    int i = (int)fx, j = (int)fy, k = (int)fz;
+    float a = u.x - fx, b = u.y - fy, c = u.z - fz;
+    pnanovdb_readaccessor_t acc;
+    pnanovdb_readaccessor_init(&acc, g->root);
+    float v[8];
+    for (int n = 0; n < 8; ++n) v[n] = voxel(g, &acc, i + (n & 1), j + (n >> 1 & 1), k + (n >> 2));
+    float x00 = v[0] + (v[1] - v[0]) * a, x10 = v[2] + (v[3] - v[2]) * a;
+    float x01 = v[4] + (v[5] - v[4]) * a, x11 = v[6] + (v[7] - v[6]) * a;
+    float y0 = x00 + (x10 - x00) * b, y1 = x01 + (x11 - x01) * b;
+    float r = y0 + (y1 - y0) * c;
+    /* a convex combination: clamp the float rounding back inside the corners' range, which
+       is what range() bounds */
+    float mn = v[0], mx = v[0];
+    for (int n = 1; n < 8; ++n) {
+        mn = fminf(mn, v[n]);
+        mx = fmaxf(mx, v[n]);
+    }
+    return r < mn ? mn : (r > mx ? mx : r);
+}
+
+vec3 nvdb_grid_sample_vec3(const nvdb_grid *g, vec3 p) {
+    if (!g) return v3s(0);
+    vec3 u = xf_point(&g->to_index, p);
+    if (!(u.x > g->ulo.x && u.y > g->ulo.y && u.z > g->ulo.z && u.x < g->uhi.x && u.y < g->uhi.y && u.z < g->uhi.z))
+        return v3s(0);
+    float fx = floorf(u.x), fy = floorf(u.y), fz = floorf(u.z);
+    int i = (int)fx, j = (int)fy, k = (int)fz;
+    float a = u.x - fx, b = u.y - fy, c = u.z - fz;
+    pnanovdb_readaccessor_t acc;
+    pnanovdb_readaccessor_init(&acc, g->root);
+    vec3 r = v3s(0);
+    for (int n = 0; n < 8; ++n) {
+        float w = ((n & 1) ? a : 1 - a) * ((n >> 1 & 1) ? b : 1 - b) * ((n >> 2) ? c : 1 - c);
+        r = v3_madd(r, voxel_vec(g, &acc, i + (n & 1), j + (n >> 1 & 1), k + (n >> 2)), w);
+    }
+    return r;
+}
+
+float nvdb_grid_voxel(const nvdb_grid *g, int i, int j, int k) {
+    if (!g) return 0.0f;
+    pnanovdb_readaccessor_t acc;
+    pnanovdb_readaccessor_init(&acc, g->root);
+    return voxel(g, &acc, i, j, k);
+}
+
+/* ---------------------------------------------------------------- files */
+
+/* One grid a file declares. */
+typedef struct entry {
+    const char *name;   /* NUL-terminated, inside the mapped file */
+    int codec;          /* 0 none, 1 zip, 2 blosc */
+    uint64_t blob;      /* byte offset of its (compressed) bytes */
+    uint64_t blob_size;
+    uint64_t grid_size; /* bytes once decompressed */
+} entry;
+
+#define MAGIC_STEM 0x004244566f6e614eull /* "NanoVDB" and a digit as the 8th byte */
+
+static uint64_t rd64(const unsigned char *p) {
+    uint64_t v;
+    memcpy(&v, p, 8);
+    return v;
+}
+static uint32_t rd32(const unsigned char *p) {
+    uint32_t v;
+    memcpy(&v, p, 4);
+    return v;
+}
+static uint16_t rd16(const unsigned char *p) {
+    uint16_t v;
+    memcpy(&v, p, 2);
+    return v;
+}
+
+/* the 8th byte of a NanoVDB magic, or 0 when the 7 bytes before it do not spell NanoVDB */
+static int magic_digit(uint64_t magic) {
+    return (magic & 0x00ffffffffffffffull) == MAGIC_STEM ? (int)(magic >> 56) : 0;
+}
+
+static void describe_magic(const unsigned char *p, size_t n, char out[40]) {
+    size_t k = 0;
+    for (size_t i = 0; i < n && i < 8; ++i) {
+        unsigned c = p[i];
+        if (c >= 32 && c < 127 && c != '"' && c != '\\') out[k++] = (char)c;
+        else k += (size_t)snprintf(out + k, 5, "\\x%02x", c);
+    }
+    out[k] = 0;
+}
+
+typedef struct file_list {
+    entry *e;
+    int n, cap;
+} file_list;
+
+static int list_push(file_list *l, entry e) {
+    if (l->n == l->cap) {
+        int cap = l->cap ? 2 * l->cap : 8;
+        entry *p = realloc(l->e, (size_t)cap * sizeof *p);
+        if (!p) return 0;
+        l->e = p;
+        l->cap = cap;
+    }
+    l->e[l->n++] = e;
+    return 1;
+}
+
+static int version_ok(uint32_t v) { return pnanovdb_version_get_major(v) == PNANOVDB_MAJOR_VERSION_NUMBER; }
+
+static hz_status bad_version(hz_error *err, const char *path, uint32_t v, const char *where) {
+    return fail(err, HZ_ERR_INVALID, path, "%sunknown NanoVDB version %u.%u.%u (this reader takes %u.x)", where,
+                pnanovdb_version_get_major(v), pnanovdb_version_get_minor(v), pnanovdb_version_get_patch(v),
+                PNANOVDB_MAJOR_VERSION_NUMBER);
+}
+
+/* A raw grid buffer (no segment headers): grids back to back, each with its own header. */
+static hz_status list_raw(const unsigned char *d, uint64_t size, const char *path, file_list *l, hz_error *err) {
+    uint64_t off = 0;
+    while (off < size) {
+        if (size - off < PNANOVDB_GRID_SIZE + PNANOVDB_TREE_SIZE)
+            return fail(err, HZ_ERR_INVALID, path, "truncated: a grid header at byte %llu needs %d bytes, %llu remain",
+                        (unsigned long long)off, PNANOVDB_GRID_SIZE + PNANOVDB_TREE_SIZE,
+                        (unsigned long long)(size - off));
+        int digit = magic_digit(rd64(d + off));
+        if (digit != '0' && digit != '1') {
+            char m[40];
+            describe_magic(d + off, 8, m);
+            return fail(err, HZ_ERR_INVALID, path, "bad grid magic \"%s\" at byte %llu", m, (unsigned long long)off);
+        }
+        uint32_t v = rd32(d + off + PNANOVDB_GRID_OFF_VERSION);
+        if (!version_ok(v)) return bad_version(err, path, v, "");
+        uint64_t gs = rd64(d + off + PNANOVDB_GRID_OFF_GRID_SIZE);
+        if (gs < PNANOVDB_GRID_SIZE + PNANOVDB_TREE_SIZE || gs > size - off)
+            return fail(err, HZ_ERR_INVALID, path, "truncated: the grid at byte %llu needs %llu bytes, %llu remain",
+                        (unsigned long long)off, (unsigned long long)gs, (unsigned long long)(size - off));
+        const unsigned char *name = d + off + PNANOVDB_GRID_OFF_GRID_NAME;
+        if (!memchr(name, 0, 256))
+            return fail(err, HZ_ERR_INVALID, path, "corrupt grid header at byte %llu (name without an end)",
+                        (unsigned long long)off);
+        entry e = {(const char *)name, 0, off, gs, gs};
+        if (!list_push(l, e)) return fail(err, HZ_ERR_NOMEM, path, "out of memory listing grids");
+        off += gs;
+    }
+    return HZ_OK;
+}
+
+/* Segments: 16-byte header, per grid 176 bytes of metadata and its name, then the blobs. */
+static hz_status list_segments(const unsigned char *d, uint64_t size, const char *path, file_list *l,
+                               hz_error *err) {
+    uint64_t off = 0;
+    int seg = 0;
+    while (off < size) {
+        char where[64] = "";
+        if (seg) snprintf(where, sizeof where, "segment %d at byte %llu: ", seg + 1, (unsigned long long)off);
+        if (size - off < 16)
+            return fail(err, HZ_ERR_INVALID, path, "truncated: %sa segment header needs 16 bytes, %llu remain", where,
+                        (unsigned long long)(size - off));
+        int digit = magic_digit(rd64(d + off));
+        if (digit != '0' && digit != '2') {
+            char m[40];
+            describe_magic(d + off, 8, m);
+            if (seg) return fail(err, HZ_ERR_INVALID, path, "%sbad magic \"%s\"", where, m);
+            return fail(err, HZ_ERR_INVALID, path, "not a NanoVDB file (magic \"%s\")", m);
+        }
+        uint32_t v = rd32(d + off + 8);
+        if (!version_ok(v)) return bad_version(err, path, v, where);
+        unsigned count = rd16(d + off + 12), codec = rd16(d + off + 14);
+        if (codec > 2) return fail(err, HZ_ERR_INVALID, path, "%sunknown codec %u (expected 0 none, 1 zip, 2 blosc)", where, codec);
+        uint64_t p = off + 16, blobs = 0;
+        int first = l->n;
+        for (unsigned i = 0; i < count; ++i) {
+            if (size - p < 176)
+                return fail(err, HZ_ERR_INVALID, path, "truncated: %sthe metadata of grid %u needs 176 bytes, %llu remain",
+                            where, i + 1, (unsigned long long)(size - p));
+            const unsigned char *m = d + p;
+            uint64_t gsize = rd64(m), fsize = rd64(m + 8);
+            uint32_t nsize = rd32(m + 136);
+            if (nsize == 0 || nsize > size - p - 176)
+                return fail(err, HZ_ERR_INVALID, path, "truncated: %sthe name of grid %u needs %u bytes, %llu remain",
+                            where, i + 1, nsize, (unsigned long long)(size - p - 176));
+            const char *name = (const char *)(m + 176);
+            if (!memchr(name, 0, nsize))
+                return fail(err, HZ_ERR_INVALID, path, "%scorrupt metadata (the name of grid %u has no end)", where, i + 1);
+            if (fsize > size || blobs > size) /* summed below; keeps the sum from wrapping */
+                return fail(err, HZ_ERR_INVALID, path, "truncated: %sgrid \"%s\" needs %llu bytes, the file has %llu",
+                            where, name, (unsigned long long)fsize, (unsigned long long)size);
+            entry e = {name, (int)codec, blobs, fsize, gsize};
+            if (!list_push(l, e)) return fail(err, HZ_ERR_NOMEM, path, "out of memory listing grids");
+            blobs += fsize;
+            p += 176 + nsize;
+        }
+        if (blobs > size - p)
+            return fail(err, HZ_ERR_INVALID, path, "truncated: %sthe grids need %llu bytes after byte %llu, %llu remain",
+                        where, (unsigned long long)blobs, (unsigned long long)p, (unsigned long long)(size - p));
+        for (int i = first; i < l->n; ++i) l->e[i].blob += p;
+        off = p + blobs;
+        ++seg;
+    }
+    return HZ_OK;
+}
+
+/* `grid "x" not found (grids: "a", "b")` */
+static hz_status not_found(hz_error *err, const char *path, const char *name, const file_list *l) {
+    char list[600];
+    size_t k = 0;
+    list[0] = 0;
+    for (int i = 0; i < l->n; ++i) {
+        int w = snprintf(list + k, sizeof list - k, "%s\"%.100s\"", i ? ", " : "", l->e[i].name);
+        if (w < 0 || (size_t)w >= sizeof list - k - 8) {
+            snprintf(list + k, sizeof list - k, ", ...");
+            break;
+        }
+        k += (size_t)w;
+    }
+    if (l->n == 0) return fail(err, HZ_ERR_INVALID, path, "grid \"%s\" not found (the file holds no grids)", name);
+    return fail(err, HZ_ERR_INVALID, path, "grid \"%s\" not found (grids: %s)", name, list);
+}
+
+/* Inflates or decodes e's blob into g->mem (grid_size bytes). */
+static hz_status decompress(nvdb_grid *g, const unsigned char *d, const entry *e, hz_error *err) {
+    const unsigned char *src = d + e->blob;
+    uint64_t avail = e->blob_size, gs = e->grid_size;
+    const char *codec = e->codec == 1 ? "ZIP" : "BLOSC";
+    /* neither codec shrinks data more than about 1000 times: a larger claim is corruption,
+       and refusing it avoids allocating what a flipped size field asks for */
+    if (gs < PNANOVDB_GRID_SIZE + PNANOVDB_TREE_SIZE || gs / 1100 > avail + 1024)
+        return fail(err, HZ_ERR_INVALID, g->path, "grid \"%s\": corrupt %s block (it claims %llu bytes from %llu)",
+                    g->name, codec, (unsigned long long)gs, (unsigned long long)avail);
+    g->mem = malloc(gs);
+    if (!g->mem)
+        return fail(err, HZ_ERR_NOMEM, g->path, "out of memory decompressing grid \"%s\" (%llu bytes)", g->name,
+                    (unsigned long long)gs);
+    if (e->codec == 1) {
+        if (avail < 8) return fail(err, HZ_ERR_INVALID, g->path, "grid \"%s\": truncated ZIP block", g->name);
+        uint64_t cs = rd64(src);
+        if (cs > avail - 8)
+            return fail(err, HZ_ERR_INVALID, g->path, "grid \"%s\": corrupt ZIP block (size %llu, %llu bytes present)",
+                        g->name, (unsigned long long)cs, (unsigned long long)(avail - 8));
+        uLongf n = (uLongf)gs;
+        int zs = uncompress(g->mem, &n, src + 8, (uLong)cs);
+        if (zs != Z_OK || n != gs)
+            return fail(err, HZ_ERR_INVALID, g->path, "grid \"%s\": corrupt ZIP block (zlib: %s)", g->name,
+                        zs != Z_OK ? zError(zs) : "wrong size");
+        return HZ_OK;
+    }
+    uint64_t done = 0, p = 0;
+    const uint64_t chunk_max = (uint64_t)1 << 30; /* NanoVDB writes BLOSC in 1 GiB chunks */
+    while (done < gs) {
+        uint64_t chunk = gs - done < chunk_max ? gs - done : chunk_max;
+        if (avail - p < 8) return fail(err, HZ_ERR_INVALID, g->path, "grid \"%s\": truncated BLOSC block", g->name);
+        uint64_t cs = rd64(src + p);
+        size_t nbytes = 0;
+        if (cs > avail - p - 8 || blosc_cbuffer_validate(src + p + 8, (size_t)cs, &nbytes) != 0 || nbytes != chunk)
+            return fail(err, HZ_ERR_INVALID, g->path, "grid \"%s\": corrupt BLOSC block at byte %llu", g->name,
+                        (unsigned long long)(e->blob + p));
+        int got = blosc_decompress_ctx(src + p + 8, g->mem + done, (size_t)chunk, 1);
+        if (got < 0 || (uint64_t)got != chunk)
+            return fail(err, HZ_ERR_INVALID, g->path, "grid \"%s\": corrupt BLOSC block at byte %llu (blosc: %d)",
+                        g->name, (unsigned long long)(e->blob + p), got);
+        done += chunk;
+        p += 8 + cs;
+    }
+    return HZ_OK;
+}
+
+static int type_kind(uint32_t t) {
+    switch (t) {
+    case PNANOVDB_GRID_TYPE_FLOAT: case PNANOVDB_GRID_TYPE_DOUBLE: case PNANOVDB_GRID_TYPE_HALF:
+    case PNANOVDB_GRID_TYPE_FP4: case PNANOVDB_GRID_TYPE_FP8: case PNANOVDB_GRID_TYPE_FP16:
+    case PNANOVDB_GRID_TYPE_FPN: return NVDB_SCALAR;
+    case PNANOVDB_GRID_TYPE_VEC3F: case PNANOVDB_GRID_TYPE_VEC3D: return NVDB_VEC3;
+    default: return 0;
+    }
+}
+
+/* The grid header: magic, version, size, type, class, map. */
+static hz_status check_grid(nvdb_grid *g, int kind, hz_error *err) {
+    const unsigned char *d = g->buf.data;
+    if (g->buf.size < PNANOVDB_GRID_SIZE + PNANOVDB_TREE_SIZE)
+        return fail(err, HZ_ERR_INVALID, g->path, "grid \"%s\" is corrupt (%llu bytes)", g->name,
+                    (unsigned long long)g->buf.size);
+    int digit = magic_digit(rd64(d));
+    if (digit != '0' && digit != '1') {
+        char m[40];
+        describe_magic(d, 8, m);
+        return fail(err, HZ_ERR_INVALID, g->path, "grid \"%s\" is corrupt (grid magic \"%s\")", g->name, m);
+    }
+    uint32_t v = rd32(d + PNANOVDB_GRID_OFF_VERSION);
+    if (!version_ok(v)) {
+        char where[300];
+        snprintf(where, sizeof where, "grid \"%.200s\": ", g->name);
+        return bad_version(err, g->path, v, where);
+    }
+    uint64_t gs = rd64(d + PNANOVDB_GRID_OFF_GRID_SIZE);
+    if (gs < PNANOVDB_GRID_SIZE + PNANOVDB_TREE_SIZE || gs > g->buf.size)
+        return fail(err, HZ_ERR_INVALID, g->path, "grid \"%s\" is corrupt (it claims %llu bytes, %llu present)",
+                    g->name, (unsigned long long)gs, (unsigned long long)g->buf.size);
+    g->buf.size = gs;
+    g->type = rd32(d + PNANOVDB_GRID_OFF_GRID_TYPE);
+    g->cls = rd32(d + PNANOVDB_GRID_OFF_GRID_CLASS);
+    int k = type_kind(g->type);
+    if (k != kind) {
+        char tn[32];
+        if (g->type < PNANOVDB_GRID_TYPE_END) snprintf(tn, sizeof tn, "%s", type_names[g->type]);
+        else snprintf(tn, sizeof tn, "type %u", g->type);
+        if (kind == NVDB_SCALAR)
+            return fail(err, HZ_ERR_INVALID, g->path,
+                        "grid \"%s\" holds %s values, not scalars (float, double, half, fp4, fp8, fp16 or fpn)", g->name, tn);
+        return fail(err, HZ_ERR_INVALID, g->path, "grid \"%s\" holds %s values, not vectors (vec3f or vec3d)", g->name, tn);
+    }
+    if (g->cls == PNANOVDB_GRID_CLASS_LEVEL_SET)
+        return fail(err, HZ_ERR_INVALID, g->path, "grid \"%s\" is a level set, not a fog volume", g->name);
+    if (!(g->cls == PNANOVDB_GRID_CLASS_UNKNOWN || g->cls == PNANOVDB_GRID_CLASS_FOG_VOLUME ||
+          g->cls == PNANOVDB_GRID_CLASS_STAGGERED || g->cls == PNANOVDB_GRID_CLASS_VOXEL_VOLUME)) {
+        if (g->cls < PNANOVDB_GRID_CLASS_END)
+            return fail(err, HZ_ERR_INVALID, g->path, "grid \"%s\" is a %s grid, not a fog volume", g->name,
+                        class_names[g->cls]);
+        return fail(err, HZ_ERR_INVALID, g->path, "grid \"%s\" is corrupt (grid class %u)", g->name, g->cls);
+    }
+    g->vec = k == NVDB_VEC3;
+    switch (g->type) {
+    case PNANOVDB_GRID_TYPE_FP4: g->fp_bits = 4; break;
+    case PNANOVDB_GRID_TYPE_FP8: g->fp_bits = 8; break;
+    case PNANOVDB_GRID_TYPE_FP16: g->fp_bits = 16; break;
+    case PNANOVDB_GRID_TYPE_FPN: g->fp_bits = -1; break;
+    default: g->fp_bits = 0;
+    }
+    /* index-to-world: world = M · ijk + t, M row-major (PNanoVDB's pnanovdb_map_apply) */
+    pnanovdb_grid_handle_t grid = {addr(0)};
+    pnanovdb_map_handle_t map = pnanovdb_grid_get_map(g->buf, grid);
+    for (int r = 0; r < 3; ++r) {
+        for (int c = 0; c < 3; ++c) g->to_world.m[4 * r + c] = (float)pnanovdb_map_get_matd(g->buf, map, (uint32_t)(3 * r + c));
+        g->to_world.m[4 * r + 3] = (float)pnanovdb_map_get_vecd(g->buf, map, (uint32_t)r);
+    }
+    if (!xf_is_finite(g->to_world) || !xf_inverse(g->to_world, &g->to_index) || !xf_is_finite(g->to_index))
+        return fail(err, HZ_ERR_INVALID, g->path, "grid \"%s\" has a singular index-to-world map", g->name);
+    return HZ_OK;
+}
+
+static hz_status map_file(nvdb_grid *g, hz_error *err) {
+    int fd = open(g->path, O_RDONLY);
+    if (fd < 0) return fail(err, HZ_ERR_IO, g->path, "cannot open: %s", strerror(errno));
+    struct stat st;
+    if (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+        close(fd);
+        return fail(err, HZ_ERR_IO, g->path, "not a regular file");
+    }
+    if (st.st_size < 16) {
+        close(fd);
+        return fail(err, HZ_ERR_INVALID, g->path, "truncated: %lld bytes, a NanoVDB file starts with a 16-byte header",
+                    (long long)st.st_size);
+    }
+    g->map_len = (size_t)st.st_size;
+    g->map = mmap(NULL, g->map_len, PROT_READ, MAP_PRIVATE, fd, 0);
+    close(fd);
+    if (g->map == MAP_FAILED) {
+        g->map = NULL;
+        return fail(err, HZ_ERR_IO, g->path, "cannot map: %s", strerror(errno));
+    }
+    return HZ_OK;
+}
+
+static hz_status open_grid(nvdb_grid *g, const char *name, int kind, hz_error *err) {
+    hz_status st = map_file(g, err);
+    if (st != HZ_OK) return st;
+    const unsigned char *d = g->map;
+    uint64_t size = g->map_len;
+    file_list l = {NULL, 0, 0};
+    int digit = magic_digit(rd64(d));
+    /* "NanoVDB1" starts a raw grid buffer; so does an old "NanoVDB0" whose version sits at
+       byte 16 (a grid header) rather than byte 8 (a segment header) */
+    int raw = digit == '1' || (digit == '0' && !version_ok(rd32(d + 8)) && size >= 20 && version_ok(rd32(d + 16)));
+    st = raw ? list_raw(d, size, g->path, &l, err) : list_segments(d, size, g->path, &l, err);
+    const entry *e = NULL;
+    for (int i = 0; st == HZ_OK && !e && i < l.n; ++i)
+        if (!strcmp(l.e[i].name, name)) e = &l.e[i];
+    if (st == HZ_OK && !e && l.n == 1 && l.e[0].name[0] == 0 && !strcmp(name, "density")) e = &l.e[0];
+    if (st == HZ_OK && !e) st = not_found(err, g->path, name, &l);
+    if (st == HZ_OK) {
+        snprintf(g->name, sizeof g->name, "%s", e->name);
+        if (e->codec == 0) {
+            if (e->grid_size > e->blob_size)
+                st = fail(err, HZ_ERR_INVALID, g->path, "truncated: grid \"%s\" needs %llu bytes, %llu present", g->name,
+                          (unsigned long long)e->grid_size, (unsigned long long)e->blob_size);
+            g->buf.data = d + e->blob;
+            g->buf.size = e->grid_size;
+        } else {
+            st = decompress(g, d, e, err);
+            g->buf.data = g->mem;
+            g->buf.size = e->grid_size;
+        }
+    }
+    int compressed = st == HZ_OK && e->codec != 0;
+    free(l.e);
+    if (compressed) { /* the file is no longer needed */
+        munmap(g->map, g->map_len);
+        g->map = NULL;
+    }
+    if (st == HZ_OK) st = check_grid(g, kind, err);
+    if (st == HZ_OK) st = scan_tree(g, err);
+    if (st != HZ_OK) return st;
+    if (g->active == 0) { /* an empty grid: density 0, bounds a point */
+        for (int a = 0; a < 3; ++a) g->bb[a] = g->bb[a + 3] = 0;
+        g->ulo = g->uhi = v3s(0);
+    } else {
+        g->ulo = v3((float)g->bb[0] - 1, (float)g->bb[1] - 1, (float)g->bb[2] - 1);
+        g->uhi = v3((float)g->bb[3] + 1, (float)g->bb[4] + 1, (float)g->bb[5] + 1);
+    }
+    box3 ib = {g->ulo, g->uhi};
+    g->bounds = xf_box(&g->to_world, ib);
+    return HZ_OK;
+}
+
+hz_status nvdb_grid_open(const char *path, const char *name, int kind, nvdb_grid **out, hz_error *err) {
+    *out = NULL;
+    if (!name) name = "density";
+    nvdb_grid *g = calloc(1, sizeof *g);
+    if (g) g->path = strdup(path);
+    if (!g || !g->path) {
+        free(g);
+        return fail(err, HZ_ERR_NOMEM, path, "out of memory");
+    }
+    hz_status st = open_grid(g, name, kind, err);
+    if (st != HZ_OK) {
+        nvdb_grid_close(g);
+        return st;
+    }
+    *out = g;
+    return HZ_OK;
+}
+
+void nvdb_grid_close(nvdb_grid *g) {
+    if (!g) return;
+    if (g->map) munmap(g->map, g->map_len);
+    free(g->mem);
+    free(g->nodes);
+    free(g->fix);
+    free(g->path);
+    free(g);
+}
+
+box3 nvdb_grid_bounds(const nvdb_grid *g) { return g ? g->bounds : box_empty(); }
+const char *nvdb_grid_name(const nvdb_grid *g) { return g ? g->name : ""; }
+int nvdb_grid_type(const nvdb_grid *g) { return g ? (int)g->type : 0; }
+const char *nvdb_grid_type_name(const nvdb_grid *g) { return g && g->type < PNANOVDB_GRID_TYPE_END ? type_names[g->type] : "unknown"; }
+long long nvdb_grid_nonfinite(const nvdb_grid *g) { return g ? g->nonfinite : 0; }
+uint64_t nvdb_grid_active_voxels(const nvdb_grid *g) { return g ? g->active : 0; }
+int nvdb_grid_widened_nodes(const nvdb_grid *g) { return g ? g->widened : 0; }
+xform nvdb_grid_index_to_world(const nvdb_grid *g) { return g ? g->to_world : xf_identity(); }
+
+void nvdb_grid_index_bbox(const nvdb_grid *g, int lo[3], int hi[3]) {
+    for (int a = 0; a < 3; ++a) {
+        lo[a] = g ? g->bb[a] : 0;
+        hi[a] = g ? g->bb[a + 3] : -1;
+    }
+}
+
+void nvdb_grid_stored_minmax(const nvdb_grid *g, float *mn, float *mx) {
+    *mn = *mx = 0;
+    if (!g || g->vec) return;
+    uint64_t r = g->root.address.byte_offset;
+    *mn = (float)stat_at(g, r + PNANOVDB_GRID_TYPE_GET(g->type, root_off_min));
+    *mx = (float)stat_at(g, r + PNANOVDB_GRID_TYPE_GET(g->type, root_off_max));
+}
+
+/* ---------------------------------------------------------------- the density type */
+
+hz_status nvdb_dens_open(dens_field *f, hz_error *err) {
+    nvdb_grid *g;
+    hz_status st = nvdb_grid_open(f->file ? f->file : "", f->grid, NVDB_SCALAR, &g, err);
+    if (st != HZ_OK) return st;
+    nvdb_dens_close(f);
+    f->vdb = g;
+    f->bounds = g->bounds;
+    return HZ_OK;
+}
+
+void nvdb_dens_close(dens_field *f) {
+    nvdb_grid_close(f->vdb);
+    f->vdb = NULL;
+}
+
+long long nvdb_nan_count(const dens_field *f) {
+    return f && f->type == DENS_NANOVDB ? nvdb_grid_nonfinite(f->vdb) : 0;
+}
+
+/* ---------------------------------------------------------------- blackbody */
+
+/* CIE 1931 2° colour matching functions: the multi-lobe fit of Wyman, Sloan & Shirley,
+   "Simple Analytic Approximations to the CIE XYZ Color Matching Functions" (JCGT 2013),
+   within a few percent of the tabulated functions; each lobe a Gaussian with different
+   widths left and right of its peak. */
+static double lobe(double l, double mu, double s1, double s2) {
+    double t = (l - mu) / (l < mu ? s1 : s2);
+    return exp(-0.5 * t * t);
+}
+static void cmf(double l, double *x, double *y, double *z) {
+    *x = 1.056 * lobe(l, 599.8, 37.9, 31.0) + 0.362 * lobe(l, 442.0, 16.0, 26.7) - 0.065 * lobe(l, 501.1, 20.4, 26.2);
+    *y = 0.821 * lobe(l, 568.8, 46.9, 40.5) + 0.286 * lobe(l, 530.9, 16.3, 31.1);
+    *z = 1.217 * lobe(l, 437.0, 11.8, 36.0) + 0.681 * lobe(l, 459.0, 26.0, 13.8);
+}
+
+vec3 nvdb_blackbody_exact(double kelvin) {
+    if (!(kelvin > 0)) return v3s(0);
+    const double c2 = 1.4387768775e-2; /* h c / k, m·K */
+    double X = 0, Y = 0, Z = 0;
+    for (double l = 360; l <= 830; l += 1) {
+        double lm = l * 1e-9;
+        /* Planck's law up to a constant factor (the result is normalised) */
+        double b = 1.0 / (pow(lm * 1e6, 5) * expm1(c2 / (lm * kelvin)));
+        double x, y, z;
+        cmf(l, &x, &y, &z);
+        X += b * x;
+        Y += b * y;
+        Z += b * z;
+    }
+    /* XYZ -> linear Rec.709 / sRGB primaries, D65 white */
+    double r = 3.2404542 * X - 1.5371385 * Y - 0.4985314 * Z;
+    double g = -0.9692660 * X + 1.8760108 * Y + 0.0415560 * Z;
+    double bl = 0.0556434 * X - 0.2040259 * Y + 1.0572252 * Z;
+    r = fmax(r, 0);
+    g = fmax(g, 0);
+    bl = fmax(bl, 0);
+    double lum = 0.2126 * r + 0.7152 * g + 0.0722 * bl;
+    if (!(lum > 0)) return v3s(0);
+    return v3((float)(r / lum), (float)(g / lum), (float)(bl / lum));
+}
+
+/* 1000 K .. 40000 K, uniform in mired (1e6 / T), where the colour changes evenly */
+#define BB_N 512
+#define BB_MIRED_LO (1e6 / 40000.0)
+#define BB_MIRED_HI (1e6 / 1000.0)
+static vec3 bb_table[BB_N];
+static pthread_once_t bb_once = PTHREAD_ONCE_INIT;
+
+static void bb_build(void) {
+    for (int i = 0; i < BB_N; ++i) {
+        double m = BB_MIRED_LO + (BB_MIRED_HI - BB_MIRED_LO) * i / (BB_N - 1);
+        bb_table[i] = nvdb_blackbody_exact(1e6 / m);
+    }
+}
+
+vec3 nvdb_blackbody(float kelvin) {
+    if (!(kelvin > 0)) return v3s(0);
+    pthread_once(&bb_once, bb_build);
+    double m = 1e6 / kelvin;
+    double u = (m - BB_MIRED_LO) / (BB_MIRED_HI - BB_MIRED_LO) * (BB_N - 1);
+    if (u <= 0) return bb_table[0];
+    if (u >= BB_N - 1) return bb_table[BB_N - 1];
+    int i = (int)u;
+    float t = (float)(u - i);
+    return v3_add(v3_scale(bb_table[i], 1 - t), v3_scale(bb_table[i + 1], t));
+}
