@@ -1,0 +1,599 @@
+/* surface: one Embree scene for spheres, quads and Assimp-loaded meshes; hit records with
+   outward normals, visibility by ray masks, and self-intersection offsets. */
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <limits.h>
+#include <errno.h>
+#include <sys/stat.h>
+#include <embree3/rtcore.h>
+#include <assimp/cimport.h>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+#include "surface.h"
+
+enum { KIND_SPHERE = 0, KIND_ELLIPSOID, KIND_QUAD, KIND_MESH };
+
+/* What shading needs of one shape after the build, in world space unless noted. */
+typedef struct sshape {
+    int kind;
+    int material;
+    unsigned vis;
+    vec3 c;                   /* sphere: world centre; ellipsoid: local centre */
+    float r;                  /* sphere: world radius; ellipsoid: local radius */
+    xform to_world, to_local; /* ellipsoid */
+    vec3 q0, qu, qv, qn;      /* quad: corner, edges, unit outward normal */
+    const float *v;           /* mesh: vertices, 3 floats each (Embree's buffer) */
+    const unsigned *idx;      /* mesh: 3 vertex indices per triangle (Embree's buffer) */
+    float *vn;                /* mesh: unit vertex normals, 3 floats each, or NULL; a zero
+                                 vector marks a vertex without one */
+    float flip;               /* mesh: -1 when the shape transform mirrors, else 1 */
+    float err;                /* sphere, ellipsoid, quad: the hit's error bound */
+    box3 bounds;
+    RTCGeometry geom;
+} sshape;
+
+struct surf_scene {
+    RTCDevice dev;    /* NULL when there are no shapes */
+    RTCScene scn;
+    int n;
+    sshape *sh;
+    box3 bounds;
+    char emsg[256];   /* last Embree error message (build time only) */
+};
+
+/* Error bounds are this many float epsilons of the magnitudes involved: a few for the hit
+   point itself, the rest for Embree re-intersecting the shape in float from a nearby origin
+   (its sphere and triangle tests cancel terms of the size of the coordinates). */
+#define ERR_EPS (16.0f * FLT_EPSILON)
+
+/* ---- Embree errors ------------------------------------------------------------------- */
+
+static void embree_error(void *user, enum RTCError code, const char *str) {
+    surf_scene *ss = user;
+    snprintf(ss->emsg, sizeof ss->emsg, "%s (error %d)", str ? str : "unknown error", (int)code);
+}
+
+/* Turns a pending Embree error into err; returns HZ_OK when there was none. */
+static hz_status embree_check(surf_scene *ss, const char *what, hz_error *err) {
+    enum RTCError code = rtcGetDeviceError(ss->dev);
+    if (code == RTC_ERROR_NONE) return HZ_OK;
+    hz_status st = code == RTC_ERROR_OUT_OF_MEMORY ? HZ_ERR_NOMEM : HZ_ERR_INTERNAL;
+    hz_errorf(err, st, "%s: embree: %s", what, ss->emsg[0] ? ss->emsg : "error");
+    return st;
+}
+
+/* Like embree_check, for a call that failed: never HZ_OK. */
+static hz_status embree_fail(surf_scene *ss, const char *what, hz_error *err) {
+    hz_status st = embree_check(ss, what, err);
+    if (st != HZ_OK) return st;
+    hz_errorf(err, HZ_ERR_INTERNAL, "%s: embree: call failed", what);
+    return HZ_ERR_INTERNAL;
+}
+
+/* ---- small helpers ------------------------------------------------------------------- */
+
+static float maxabs(vec3 a) { return fmaxf(fabsf(a.x), fmaxf(fabsf(a.y), fabsf(a.z))); }
+static int v3_finite(vec3 a) { return isfinite(a.x) && isfinite(a.y) && isfinite(a.z); }
+
+static float det3(const xform *x) {
+    const float *m = x->m;
+    return m[0] * (m[5] * m[10] - m[6] * m[9]) - m[1] * (m[4] * m[10] - m[6] * m[8]) +
+           m[2] * (m[4] * m[9] - m[5] * m[8]);
+}
+
+/* Scale factor s when the linear part is s times an orthogonal matrix, else 0. */
+static float similarity_scale(const xform *x) {
+    const float *m = x->m;
+    double g[3][3], tr = 0;
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) {
+            double s = 0;
+            for (int k = 0; k < 3; ++k) s += (double)m[k * 4 + i] * m[k * 4 + j];
+            g[i][j] = s;
+        }
+    tr = (g[0][0] + g[1][1] + g[2][2]) / 3;
+    if (!(tr > 0)) return 0;
+    /* a float rotation from xf_rotate is orthogonal to ~1e-7; 1e-5 leaves room */
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j)
+            if (fabs(g[i][j] - (i == j ? tr : 0)) > 1e-5 * tr) return 0;
+    return (float)sqrt(tr);
+}
+
+/* ---- ellipsoid: a sphere under a non-similar affine map, as an Embree user geometry ---- */
+
+/* Closest root of |to_local(o + t·d) - c| = r with t in [tn, tf]. */
+static int ellipsoid_root(const sshape *sh, vec3 o, vec3 d, float tn, float tf, float *t) {
+    const float *m = sh->to_local.m;
+    double ol[3], dl[3];
+    for (int i = 0; i < 3; ++i) {
+        ol[i] = (double)m[i * 4] * o.x + (double)m[i * 4 + 1] * o.y + (double)m[i * 4 + 2] * o.z +
+                m[i * 4 + 3] - (double)v3_idx(sh->c, i);
+        dl[i] = (double)m[i * 4] * d.x + (double)m[i * 4 + 1] * d.y + (double)m[i * 4 + 2] * d.z;
+    }
+    double a = dl[0] * dl[0] + dl[1] * dl[1] + dl[2] * dl[2];
+    double b = 2 * (ol[0] * dl[0] + ol[1] * dl[1] + ol[2] * dl[2]);
+    double c = ol[0] * ol[0] + ol[1] * ol[1] + ol[2] * ol[2] - (double)sh->r * sh->r;
+    double disc = b * b - 4 * a * c;
+    if (!(a > 0) || disc < 0) return 0;
+    double q = -0.5 * (b + copysign(sqrt(disc), b));
+    double t0 = q / a, t1 = q != 0 ? c / q : t0;
+    if (t0 > t1) { double s = t0; t0 = t1; t1 = s; }
+    if (t0 >= tn && t0 <= tf) { *t = (float)t0; return 1; }
+    if (t1 >= tn && t1 <= tf) { *t = (float)t1; return 1; }
+    return 0;
+}
+
+static void ellipsoid_bounds(const struct RTCBoundsFunctionArguments *a) {
+    const sshape *sh = a->geometryUserPtr;
+    struct RTCBounds *b = a->bounds_o;
+    b->lower_x = sh->bounds.lo.x; b->lower_y = sh->bounds.lo.y; b->lower_z = sh->bounds.lo.z;
+    b->upper_x = sh->bounds.hi.x; b->upper_y = sh->bounds.hi.y; b->upper_z = sh->bounds.hi.z;
+}
+
+/* RTCRayN and RTCHitN are structure-of-arrays of N lanes (rtcore_ray.h; the accessors there
+   are C++ only): ray fields 0..11, then hit fields from 12·N. */
+static void ellipsoid_intersect(const struct RTCIntersectFunctionNArguments *a) {
+    const sshape *sh = a->geometryUserPtr;
+    float *f = (float *)a->rayhit;
+    unsigned *u = (unsigned *)a->rayhit;
+    unsigned N = a->N;
+    for (unsigned i = 0; i < N; ++i) {
+        if (!a->valid[i] || !(u[9 * N + i] & sh->vis)) continue;
+        vec3 o = v3(f[0 * N + i], f[1 * N + i], f[2 * N + i]);
+        vec3 d = v3(f[4 * N + i], f[5 * N + i], f[6 * N + i]);
+        float t;
+        if (!ellipsoid_root(sh, o, d, f[3 * N + i], f[8 * N + i], &t)) continue;
+        f[8 * N + i] = t;
+        float *h = f + 12 * N;
+        unsigned *hu = u + 12 * N;
+        h[0 * N + i] = 0; h[1 * N + i] = 0; h[2 * N + i] = 1; /* Ng: recomputed in fill_hit */
+        h[3 * N + i] = 0; h[4 * N + i] = 0;
+        hu[5 * N + i] = a->primID;
+        hu[6 * N + i] = a->geomID;
+        hu[7 * N + i] = a->context->instID[0];
+    }
+}
+
+static void ellipsoid_occluded(const struct RTCOccludedFunctionNArguments *a) {
+    const sshape *sh = a->geometryUserPtr;
+    float *f = (float *)a->ray;
+    unsigned *u = (unsigned *)a->ray;
+    unsigned N = a->N;
+    for (unsigned i = 0; i < N; ++i) {
+        if (!a->valid[i] || !(u[9 * N + i] & sh->vis)) continue;
+        vec3 o = v3(f[0 * N + i], f[1 * N + i], f[2 * N + i]);
+        vec3 d = v3(f[4 * N + i], f[5 * N + i], f[6 * N + i]);
+        float t;
+        if (ellipsoid_root(sh, o, d, f[3 * N + i], f[8 * N + i], &t)) f[8 * N + i] = -INFINITY;
+    }
+}
+
+/* ---- building each kind ---------------------------------------------------------------- */
+
+static hz_status build_sphere(surf_scene *ss, sshape *sh, const shape *sp, int i, const xform *x,
+                              const xform *inv, hz_error *err) {
+    if (!(sp->radius > 0) || !isfinite(sp->radius) || !v3_finite(sp->center)) {
+        hz_errorf(err, HZ_ERR_INVALID, "shapes[%d]: sphere needs a finite centre and a positive radius", i);
+        return HZ_ERR_INVALID;
+    }
+    float s = similarity_scale(x);
+    if (s > 0) {
+        sh->kind = KIND_SPHERE;
+        sh->c = xf_point(x, sp->center);
+        sh->r = sp->radius * s;
+        sh->err = ERR_EPS * (maxabs(sh->c) + sh->r);
+        sh->bounds.lo = v3_sub(sh->c, v3s(sh->r));
+        sh->bounds.hi = v3_add(sh->c, v3s(sh->r));
+        sh->geom = rtcNewGeometry(ss->dev, RTC_GEOMETRY_TYPE_SPHERE_POINT);
+        if (!sh->geom) return embree_fail(ss, "sphere", err);
+        float *vb = rtcSetNewGeometryBuffer(sh->geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT4,
+                                            4 * sizeof(float), 1);
+        if (!vb) return embree_fail(ss, "sphere", err);
+        vb[0] = sh->c.x; vb[1] = sh->c.y; vb[2] = sh->c.z; vb[3] = sh->r;
+        return HZ_OK;
+    }
+    /* not a similarity: the sphere's image is an ellipsoid, intersected exactly in local
+       space (tessellating would facet it; refusing would reject a valid scene) */
+    sh->kind = KIND_ELLIPSOID;
+    sh->c = sp->center;
+    sh->r = sp->radius;
+    sh->to_world = *x;
+    sh->to_local = *inv;
+    box3 lb = {v3_sub(sp->center, v3s(sp->radius)), v3_add(sp->center, v3s(sp->radius))};
+    sh->bounds = xf_box(x, lb);
+    sh->err = ERR_EPS * (maxabs(sh->bounds.lo) + maxabs(sh->bounds.hi));
+    sh->geom = rtcNewGeometry(ss->dev, RTC_GEOMETRY_TYPE_USER);
+    if (!sh->geom) return embree_fail(ss, "sphere", err);
+    rtcSetGeometryUserPrimitiveCount(sh->geom, 1);
+    rtcSetGeometryUserData(sh->geom, sh);
+    rtcSetGeometryBoundsFunction(sh->geom, ellipsoid_bounds, NULL);
+    rtcSetGeometryIntersectFunction(sh->geom, ellipsoid_intersect);
+    rtcSetGeometryOccludedFunction(sh->geom, ellipsoid_occluded);
+    return HZ_OK;
+}
+
+static hz_status build_quad(surf_scene *ss, sshape *sh, const shape *sp, int i, const xform *x,
+                            const xform *inv, hz_error *err) {
+    sh->kind = KIND_QUAD;
+    sh->q0 = xf_point(x, sp->corner);
+    sh->qu = xf_vector(x, sp->edge_u);
+    sh->qv = xf_vector(x, sp->edge_v);
+    vec3 n = xf_normal(inv, v3_cross(sp->edge_u, sp->edge_v));
+    if (!(v3_len(v3_cross(sh->qu, sh->qv)) > 0) || !(v3_len(n) > 0) || !v3_finite(n) ||
+        !v3_finite(sh->q0) || !v3_finite(sh->qu) || !v3_finite(sh->qv)) {
+        hz_errorf(err, HZ_ERR_INVALID, "shapes[%d]: quad has no area (edge_u and edge_v are parallel)", i);
+        return HZ_ERR_INVALID;
+    }
+    sh->qn = v3_norm(n);
+    vec3 p[4] = {sh->q0, v3_add(sh->q0, sh->qu), v3_add(v3_add(sh->q0, sh->qu), sh->qv), v3_add(sh->q0, sh->qv)};
+    sh->bounds = box_empty();
+    for (int k = 0; k < 4; ++k) sh->bounds = box_grow(sh->bounds, p[k]);
+    sh->err = ERR_EPS * (maxabs(sh->q0) + maxabs(sh->qu) + maxabs(sh->qv));
+    sh->geom = rtcNewGeometry(ss->dev, RTC_GEOMETRY_TYPE_QUAD);
+    if (!sh->geom) return embree_fail(ss, "quad", err);
+    float *vb = rtcSetNewGeometryBuffer(sh->geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), 4);
+    unsigned *ib = rtcSetNewGeometryBuffer(sh->geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT4, 4 * sizeof(unsigned), 1);
+    if (!vb || !ib) return embree_fail(ss, "quad", err);
+    for (int k = 0; k < 4; ++k) {
+        vb[3 * k] = p[k].x; vb[3 * k + 1] = p[k].y; vb[3 * k + 2] = p[k].z;
+        ib[k] = (unsigned)k;
+    }
+    return HZ_OK;
+}
+
+static int mesh_has_triangles(const struct aiMesh *m) {
+    return (m->mPrimitiveTypes & aiPrimitiveType_TRIANGLE) && m->mVertices && m->mFaces;
+}
+
+static hz_status build_mesh(surf_scene *ss, sshape *sh, const shape *sp, int i, const xform *x,
+                            const xform *inv, hz_error *err) {
+    sh->kind = KIND_MESH;
+    sh->flip = det3(x) < 0 ? -1.0f : 1.0f;
+    const char *file = sp->file;
+    if (!file || !*file) {
+        hz_errorf(err, HZ_ERR_INVALID, "shapes[%d]: mesh has no file", i);
+        return HZ_ERR_INVALID;
+    }
+    /* Assimp reads uninitialised memory when handed a folder: check the file first */
+    struct stat fst;
+    const char *why = NULL;
+    if (stat(file, &fst) != 0) why = strerror(errno);
+    else if (!S_ISREG(fst.st_mode)) why = "not a regular file";
+    if (why) {
+        hz_errorf(err, HZ_ERR_INVALID, "%s: cannot read mesh: %s", file, why);
+        return HZ_ERR_INVALID;
+    }
+    /* ValidateDataStructure runs first and rejects out-of-range indices: without it a
+       truncated binary PLY crashes Assimp 5.2's later steps */
+    const struct aiScene *as =
+        aiImportFile(file, aiProcess_ValidateDataStructure | aiProcess_Triangulate |
+                               aiProcess_JoinIdenticalVertices | aiProcess_PreTransformVertices);
+    if (!as) {
+        why = aiGetErrorString();
+        hz_errorf(err, HZ_ERR_INVALID, "%s: cannot read mesh: %s", file, why && *why ? why : "unknown error");
+        return HZ_ERR_INVALID;
+    }
+    /* count what will be kept: the triangles of every mesh, and those meshes' vertices */
+    size_t nv = 0, nt = 0;
+    int normals = 0;
+    for (unsigned k = 0; k < as->mNumMeshes; ++k) {
+        const struct aiMesh *m = as->mMeshes[k];
+        if (!mesh_has_triangles(m)) continue;
+        size_t tris = 0;
+        for (unsigned f = 0; f < m->mNumFaces; ++f) tris += m->mFaces[f].mNumIndices == 3;
+        if (!tris) continue;
+        nt += tris;
+        nv += m->mNumVertices;
+        normals |= m->mNormals != NULL;
+    }
+    hz_status st = HZ_OK;
+    if (nt == 0) {
+        hz_errorf(err, HZ_ERR_INVALID, "%s: mesh holds no triangles", file);
+        st = HZ_ERR_INVALID;
+        goto done;
+    }
+    if (nv > UINT_MAX / 4 || nt > UINT_MAX / 4) {
+        hz_errorf(err, HZ_ERR_UNSUPPORTED, "%s: mesh too large (%zu vertices, %zu triangles)", file, nv, nt);
+        st = HZ_ERR_UNSUPPORTED;
+        goto done;
+    }
+    sh->geom = rtcNewGeometry(ss->dev, RTC_GEOMETRY_TYPE_TRIANGLE);
+    float *vb = sh->geom ? rtcSetNewGeometryBuffer(sh->geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                                   3 * sizeof(float), nv) : NULL;
+    unsigned *ib = sh->geom ? rtcSetNewGeometryBuffer(sh->geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                                      3 * sizeof(unsigned), nt) : NULL;
+    if (!vb || !ib) {
+        st = embree_check(ss, file, err);
+        if (st == HZ_OK) { hz_errorf(err, HZ_ERR_NOMEM, "%s: embree: cannot allocate the mesh", file); st = HZ_ERR_NOMEM; }
+        goto done;
+    }
+    if (normals && !(sh->vn = calloc(nv * 3, sizeof(float)))) {
+        hz_errorf(err, HZ_ERR_NOMEM, "%s: out of memory for vertex normals", file);
+        st = HZ_ERR_NOMEM;
+        goto done;
+    }
+    sh->v = vb;
+    sh->idx = ib;
+    sh->bounds = box_empty();
+    size_t vbase = 0, t = 0;
+    for (unsigned k = 0; k < as->mNumMeshes; ++k) {
+        const struct aiMesh *m = as->mMeshes[k];
+        if (!mesh_has_triangles(m)) continue;
+        size_t tris = 0;
+        for (unsigned f = 0; f < m->mNumFaces; ++f) tris += m->mFaces[f].mNumIndices == 3;
+        if (!tris) continue;
+        for (unsigned j = 0; j < m->mNumVertices; ++j) {
+            const struct aiVector3D *a = &m->mVertices[j];
+            vec3 p = xf_point(x, v3(a->x, a->y, a->z));
+            if (!v3_finite(p)) {
+                hz_errorf(err, HZ_ERR_INVALID, "%s: mesh has a non-finite vertex", file);
+                st = HZ_ERR_INVALID;
+                goto done;
+            }
+            float *o = vb + 3 * (vbase + j);
+            o[0] = p.x; o[1] = p.y; o[2] = p.z;
+            sh->bounds = box_grow(sh->bounds, p);
+            if (sh->vn && m->mNormals) {
+                const struct aiVector3D *b = &m->mNormals[j];
+                vec3 n = xf_normal(inv, v3(b->x, b->y, b->z));
+                float l = v3_len(n);
+                if (l > 0 && isfinite(l)) {
+                    n = v3_scale(n, 1.0f / l);
+                    float *on = sh->vn + 3 * (vbase + j);
+                    on[0] = n.x; on[1] = n.y; on[2] = n.z;
+                }
+            }
+        }
+        for (unsigned f = 0; f < m->mNumFaces; ++f) {
+            const struct aiFace *fc = &m->mFaces[f];
+            if (fc->mNumIndices != 3) continue;
+            for (int c = 0; c < 3; ++c) {
+                if (fc->mIndices[c] >= m->mNumVertices) {
+                    hz_errorf(err, HZ_ERR_INVALID, "%s: mesh has a vertex index out of range", file);
+                    st = HZ_ERR_INVALID;
+                    goto done;
+                }
+                ib[3 * t + (size_t)c] = (unsigned)(vbase + fc->mIndices[c]);
+            }
+            ++t;
+        }
+        vbase += m->mNumVertices;
+    }
+done:
+    aiReleaseImport(as);
+    return st;
+}
+
+/* ---- the scene ------------------------------------------------------------------------ */
+
+hz_status surf_build(surf_scene **out, const hz_scene *s, hz_error *err) {
+    *out = NULL;
+    surf_scene *ss = calloc(1, sizeof *ss);
+    if (!ss) {
+        hz_errorf(err, HZ_ERR_NOMEM, "out of memory for the surface scene");
+        return HZ_ERR_NOMEM;
+    }
+    ss->bounds = box_empty();
+    if (s->nshapes <= 0) {
+        *out = ss;
+        return HZ_OK;
+    }
+    hz_status st = HZ_OK;
+    ss->sh = calloc((size_t)s->nshapes, sizeof *ss->sh);
+    if (!ss->sh) {
+        hz_errorf(err, HZ_ERR_NOMEM, "out of memory for %d shapes", s->nshapes);
+        st = HZ_ERR_NOMEM;
+        goto fail;
+    }
+    ss->n = s->nshapes;
+    ss->dev = rtcNewDevice(NULL);
+    if (!ss->dev) {
+        hz_errorf(err, HZ_ERR_INTERNAL, "embree: cannot create a device (error %d)", (int)rtcGetDeviceError(NULL));
+        st = HZ_ERR_INTERNAL;
+        goto fail;
+    }
+    rtcSetDeviceErrorFunction(ss->dev, embree_error, ss);
+    if (!rtcGetDeviceProperty(ss->dev, RTC_DEVICE_PROPERTY_RAY_MASK_SUPPORTED)) {
+        hz_errorf(err, HZ_ERR_UNSUPPORTED, "embree: this Embree was built without ray masks, which shape visibility needs");
+        st = HZ_ERR_UNSUPPORTED;
+        goto fail;
+    }
+    ss->scn = rtcNewScene(ss->dev);
+    if (!ss->scn) {
+        st = embree_check(ss, "scene", err);
+        if (st == HZ_OK) { hz_errorf(err, HZ_ERR_INTERNAL, "embree: cannot create a scene"); st = HZ_ERR_INTERNAL; }
+        goto fail;
+    }
+    rtcSetSceneFlags(ss->scn, RTC_SCENE_FLAG_ROBUST);
+    rtcSetSceneBuildQuality(ss->scn, RTC_BUILD_QUALITY_HIGH);
+    for (int i = 0; i < s->nshapes; ++i) {
+        const shape *sp = &s->shapes[i];
+        sshape *sh = &ss->sh[i];
+        char what[32];
+        snprintf(what, sizeof what, "shapes[%d]", i);
+        if (sp->material < 0 || sp->material >= s->nmaterials) {
+            hz_errorf(err, HZ_ERR_INVALID, "shapes[%d]: material index %d out of range", i, sp->material);
+            st = HZ_ERR_INVALID;
+            goto fail;
+        }
+        sh->material = sp->material;
+        sh->vis = sp->visibility;
+        sh->flip = 1;
+        xform x = sp->xf.n > 0 ? sp->xf.s[0].x : xf_identity(), inv;
+        if (!xf_is_finite(x) || !xf_inverse(x, &inv)) {
+            hz_errorf(err, HZ_ERR_INVALID, "shapes[%d]: transform is singular or not finite", i);
+            st = HZ_ERR_INVALID;
+            goto fail;
+        }
+        switch (sp->type) {
+        case SHAPE_SPHERE: st = build_sphere(ss, sh, sp, i, &x, &inv, err); break;
+        case SHAPE_QUAD: st = build_quad(ss, sh, sp, i, &x, &inv, err); break;
+        case SHAPE_MESH: st = build_mesh(ss, sh, sp, i, &x, &inv, err); break;
+        default:
+            hz_errorf(err, HZ_ERR_INTERNAL, "shapes[%d]: unknown shape type %d", i, sp->type);
+            st = HZ_ERR_INTERNAL;
+        }
+        if (st != HZ_OK) goto fail;
+        rtcSetGeometryMask(sh->geom, sh->vis);
+        rtcCommitGeometry(sh->geom);
+        rtcAttachGeometryByID(ss->scn, sh->geom, (unsigned)i);
+        if ((st = embree_check(ss, what, err)) != HZ_OK) goto fail;
+        ss->bounds = box_union(ss->bounds, sh->bounds);
+    }
+    rtcCommitScene(ss->scn);
+    if ((st = embree_check(ss, "surface scene", err)) != HZ_OK) goto fail;
+    /* the callback writes ss->emsg, which render threads must not race on */
+    rtcSetDeviceErrorFunction(ss->dev, NULL, NULL);
+    *out = ss;
+    return HZ_OK;
+fail:
+    surf_free(ss);
+    return st;
+}
+
+void surf_free(surf_scene *ss) {
+    if (!ss) return;
+    for (int i = 0; i < ss->n; ++i) {
+        if (ss->sh[i].geom) rtcReleaseGeometry(ss->sh[i].geom);
+        free(ss->sh[i].vn);
+    }
+    if (ss->scn) rtcReleaseScene(ss->scn);
+    if (ss->dev) rtcReleaseDevice(ss->dev);
+    free(ss->sh);
+    free(ss);
+}
+
+box3 surf_bounds(const surf_scene *ss) { return ss ? ss->bounds : box_empty(); }
+int surf_count(const surf_scene *ss) { return ss ? ss->n : 0; }
+
+/* ---- queries ---------------------------------------------------------------------------- */
+
+static void fill_hit(const surf_scene *ss, const ray3 *r, const struct RTCRayHit *rh, surf_hit *h) {
+    const sshape *sh = &ss->sh[rh->hit.geomID];
+    h->t = rh->ray.tfar;
+    h->shape = (int)rh->hit.geomID;
+    h->material = sh->material;
+    h->prim = 0;
+    h->err = sh->err;
+    vec3 ng;
+    switch (sh->kind) {
+    case KIND_SPHERE: {
+        /* reproject onto the sphere: the point's error is then a few ulps of c and r */
+        vec3 n = v3_norm(v3_sub(ray_at(r, h->t), sh->c));
+        if (v3_is_zero(n)) n = v3_scale(r->d, -1);
+        h->p = v3_madd(sh->c, n, sh->r);
+        ng = n;
+        h->ns = ng;
+        break;
+    }
+    case KIND_ELLIPSOID: {
+        vec3 pl = xf_point(&sh->to_local, ray_at(r, h->t));
+        vec3 n = v3_norm(v3_sub(pl, sh->c));
+        if (v3_is_zero(n)) n = v3(0, 0, 1);
+        h->p = xf_point(&sh->to_world, v3_madd(sh->c, n, sh->r));
+        ng = v3_norm(xf_normal(&sh->to_local, n));
+        h->ns = ng;
+        break;
+    }
+    case KIND_QUAD:
+        /* Embree's quad parametrization: p0 base, u along p1 - p0, v along p3 - p0 */
+        h->p = v3_add(sh->q0, v3_add(v3_scale(sh->qu, rh->hit.u), v3_scale(sh->qv, rh->hit.v)));
+        ng = sh->qn;
+        h->ns = ng;
+        break;
+    default: {
+        unsigned prim = rh->hit.primID;
+        const unsigned *ix = sh->idx + 3 * (size_t)prim;
+        const float *a = sh->v + 3 * (size_t)ix[0], *b = sh->v + 3 * (size_t)ix[1], *c = sh->v + 3 * (size_t)ix[2];
+        vec3 v0 = v3(a[0], a[1], a[2]), v1 = v3(b[0], b[1], b[2]), v2 = v3(c[0], c[1], c[2]);
+        float u = rh->hit.u, v = rh->hit.v, w = 1 - u - v;
+        h->prim = (int)prim;
+        h->p = v3_add(v3_scale(v0, w), v3_add(v3_scale(v1, u), v3_scale(v2, v)));
+        h->err = ERR_EPS * fmaxf(maxabs(v0), fmaxf(maxabs(v1), maxabs(v2)));
+        ng = v3_scale(v3_norm(v3_cross(v3_sub(v1, v0), v3_sub(v2, v0))), sh->flip);
+        if (v3_is_zero(ng)) ng = v3_scale(v3_norm(v3(rh->hit.Ng_x, rh->hit.Ng_y, rh->hit.Ng_z)), sh->flip);
+        h->ns = ng;
+        if (sh->vn) {
+            const float *na = sh->vn + 3 * (size_t)ix[0], *nb = sh->vn + 3 * (size_t)ix[1], *nc = sh->vn + 3 * (size_t)ix[2];
+            vec3 n0 = v3(na[0], na[1], na[2]), n1 = v3(nb[0], nb[1], nb[2]), n2 = v3(nc[0], nc[1], nc[2]);
+            if (!v3_is_zero(n0) && !v3_is_zero(n1) && !v3_is_zero(n2)) {
+                vec3 ns = v3_norm(v3_add(v3_scale(n0, w), v3_add(v3_scale(n1, u), v3_scale(n2, v))));
+                if (!v3_is_zero(ns)) {
+                    /* the file's normals define its outside: turn ng to their side */
+                    if (v3_dot(ns, ng) < 0) ng = v3_scale(ng, -1);
+                    h->ns = ns;
+                }
+            }
+        }
+        break;
+    }
+    }
+    h->ng = ng;
+    h->front = v3_dot(r->d, ng) < 0;
+}
+
+static void make_ray(struct RTCRay *ray, const ray3 *r, float tmin, float tmax, unsigned vis_mask) {
+    ray->org_x = r->o.x; ray->org_y = r->o.y; ray->org_z = r->o.z;
+    ray->dir_x = r->d.x; ray->dir_y = r->d.y; ray->dir_z = r->d.z;
+    ray->tnear = fmaxf(tmin, 0.0f);
+    ray->tfar = tmax;
+    ray->time = 0; /* static shapes; motion blur will map shutter time here */
+    ray->mask = vis_mask;
+    ray->id = 0;
+    ray->flags = 0;
+}
+
+int surf_intersect(const surf_scene *ss, const ray3 *r, float tmin, float tmax, unsigned vis_mask,
+                   surf_hit *hit) {
+    if (!ss || !ss->scn || !vis_mask || !(tmax >= tmin) || !(tmax >= 0)) return 0;
+    struct RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    struct RTCRayHit rh;
+    make_ray(&rh.ray, r, tmin, tmax, vis_mask);
+    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+    rtcIntersect1(ss->scn, &ctx, &rh);
+    if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return 0;
+    fill_hit(ss, r, &rh, hit);
+    return 1;
+}
+
+int surf_occluded(const surf_scene *ss, const ray3 *r, float tmin, float tmax, unsigned vis_mask) {
+    if (!ss || !ss->scn || !vis_mask || !(tmax >= tmin) || !(tmax >= 0)) return 0;
+    struct RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    struct RTCRay ray;
+    make_ray(&ray, r, tmin, tmax, vis_mask);
+    rtcOccluded1(ss->scn, &ctx, &ray);
+    return ray.tfar == -INFINITY;
+}
+
+/* ---- ray origins ------------------------------------------------------------------------ */
+
+/* Wächter & Binder, "A Fast and Robust Method for Avoiding Self-Intersection" (Ray Tracing
+   Gems, 2019): move each coordinate a fixed number of ulps along the normal, and near the
+   world origin, where ulps vanish, a small absolute step instead. */
+static float ulp_step(float p, float n) {
+    const float origin = 1.0f / 32.0f, float_scale = 1.0f / 65536.0f, int_scale = 256.0f;
+    if (fabsf(p) < origin) return p + float_scale * n;
+    int32_t of = (int32_t)(int_scale * n), bits;
+    memcpy(&bits, &p, sizeof bits);
+    bits += p < 0 ? -of : of;
+    float q;
+    memcpy(&q, &bits, sizeof q);
+    return q;
+}
+
+vec3 surf_offset(vec3 p, vec3 ng, vec3 dir) {
+    vec3 n = v3_dot(dir, ng) < 0 ? v3_scale(ng, -1) : ng;
+    return v3(ulp_step(p.x, n.x), ulp_step(p.y, n.y), ulp_step(p.z, n.z));
+}
+
+vec3 surf_spawn(const surf_hit *h, vec3 dir) {
+    vec3 n = v3_dot(dir, h->ng) < 0 ? v3_scale(h->ng, -1) : h->ng;
+    return surf_offset(v3_madd(h->p, n, h->err), h->ng, dir);
+}
