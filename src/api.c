@@ -46,6 +46,16 @@ hz_status hz_scene_load(const char *path, const hz_overrides *ov, hz_scene **out
             hz_errorf(err, st, "%s: volumes[%d]: %s", path, i, msg);
             break;
         }
+        if (v->emit.type == EMIT_BLACKBODY || v->emit.type == EMIT_GRID) {
+            /* the emission grid comes from the density's own file, in its local space */
+            st = nvdb_grid_open(v->density.file, v->emit.grid, NVDB_SCALAR, &v->emit_grid, err);
+            if (st != HZ_OK) {
+                char msg[sizeof err->message];
+                snprintf(msg, sizeof msg, "%s", err->message);
+                hz_errorf(err, st, "%s: volumes[%d].emission.grid: %s", path, i, msg);
+                break;
+            }
+        }
         long long nan = v->density.type == DENS_NANOVDB ? nvdb_nan_count(&v->density) : 0;
         if (nan) scene_warn(s, "%s: volumes[%d]: %s: %lld NaN or infinite voxels read as 0", path, i, v->density.file, nan);
     }
@@ -85,6 +95,8 @@ void hz_scene_free(hz_scene *s) {
     for (int i = 0; i < s->nvolumes; ++i) {
         free(s->volumes[i].linked);
         s->volumes[i].linked = NULL;
+        nvdb_grid_close(s->volumes[i].emit_grid);
+        s->volumes[i].emit_grid = NULL;
     }
     light_free_all(s);
     surf_free(s->surfaces);

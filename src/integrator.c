@@ -5,6 +5,7 @@
 #include "integrator.h"
 #include "bsdf.h"
 #include "light.h"
+#include "nanovdb.h"
 #include "sampling.h"
 #include "surface.h"
 
@@ -130,6 +131,22 @@ static vec3 direct_light(const hz_scene *s, const vertex *x, const agg_stack *st
     return v3_scale(v3_mul(ls.li, f), T * w / (ls.pdf * l->select));
 }
 
+/* Emitted radiance Le of volume v at world point p (its source term is σa·Le). */
+static vec3 vol_emission(const volume *v, vec3 p) {
+    switch (v->emit.type) {
+    case EMIT_COLOR: return v->emit_radiance;
+    case EMIT_BLACKBODY: {
+        float kelvin = nvdb_grid_sample(v->emit_grid, xf_point(&v->to_local, p));
+        return v3_scale(nvdb_blackbody(kelvin), v->emit.scale);
+    }
+    case EMIT_GRID: {
+        float e = nvdb_grid_sample(v->emit_grid, xf_point(&v->to_local, p));
+        return v3_scale(v->emit.color, e * v->emit.scale);
+    }
+    default: return v3s(0);
+    }
+}
+
 /* Adds contribution x, reached after `depth` scattering events, to the result. */
 static void add(integ_result *out, vec3 x, int depth) {
     out->radiance = v3_add(out->radiance, x);
@@ -177,8 +194,8 @@ void integ_radiance(const hz_scene *s, ray3 r, rng *g, integ_counters *c, integ_
             }
             /* a matte volume holds out: it absorbs, and adds no colour of its own */
             if (v->matte) break;
-            if (v->emit.type == EMIT_COLOR) /* collision estimator of σa·Le: weight σa/σt */
-                add(out, v3_mul(beta, v3_mul(v3_sub(v3s(1), v->albedo), v->emit_radiance)), depth);
+            if (v->emit.type != EMIT_NONE) /* collision estimator of σa·Le: weight σa/σt */
+                add(out, v3_mul(beta, v3_mul(v3_sub(v3s(1), v->albedo), vol_emission(v, p))), depth);
             if (depth >= s->render.max_depth) break;
             beta = v3_mul(beta, v->albedo);
             if (v3_is_zero(beta)) break;

@@ -135,6 +135,7 @@ typedef struct volume {
     int nlights;            /* -1 = every light */
     int *lights;            /* indices into scene lights */
     unsigned char *linked;  /* per scene light: 1 when linked; NULL = every light (api.c) */
+    struct nvdb_grid *emit_grid; /* EMIT_BLACKBODY / EMIT_GRID: the emission grid (api.c) */
 } volume;
 
 /* Whether volume v takes part in light l's direct lighting and shadows. */

@@ -1224,7 +1224,6 @@ static hz_status unsupported(ctx *c, const char *feature, const char *fmt, ...) 
    (motion blur has one line per place that can move). */
 static hz_status reject_unsupported(ctx *c) {
     const hz_scene *s = c->s;
-    for (int i = 0; i < s->nvolumes; ++i) if (s->volumes[i].emit.type == EMIT_GRID || s->volumes[i].emit.type == EMIT_BLACKBODY) return unsupported(c, "emission from a grid", "volumes[%d].emission", i);
     if (s->cam.xf.n > 1) return unsupported(c, "motion blur", "camera.motion");
     for (int i = 0; i < s->nshapes; ++i) if (s->shapes[i].xf.n > 1) return unsupported(c, "motion blur", "shapes[%d].motion", i);
     for (int i = 0; i < s->nvolumes; ++i) if (s->volumes[i].xf.n > 1) return unsupported(c, "motion blur", "volumes[%d].motion", i);

@@ -1,0 +1,110 @@
+/* test_emission: emissive volumes against independent answers — a constant emissive sphere
+   seen orthographically (radiance Le·(1 − e^(−σ·chord)), integrated over the pixel filter),
+   and a NanoVDB emission grid against a quadrature along the ray (the blackbody table itself
+   is checked in test_nanovdb). */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+#include "nanovdb.h"
+#include "testlib.h"
+
+/* the renderer's pixel filter: a tent of radius 1 pixel */
+static double tent(double u) { return u < -1 || u > 1 ? 0 : 1 - fabs(u); }
+
+static void emissive_sphere(const char *accel) {
+    const double R = 1.0, sigma = 1.7, Le[3] = {2.0, 1.0, 0.5};
+    const int W = 12;
+    const double H = 2.4; /* view height: pixels are H/W wide */
+    char json[2048];
+    snprintf(json, sizeof json,
+             "{\"format\":\"haze-1\",\"render\":{\"width\":%d,\"height\":%d,\"spp\":128,\"accel\":\"%s\"},"
+             "\"camera\":{\"type\":\"orthographic\",\"height\":%g,\"transform\":[{\"translate\":[0,0,5]}]},"
+             "\"volumes\":[{\"density\":{\"type\":\"sphere\",\"value\":%g,\"radius\":%g},\"albedo\":[0,0,0],"
+             "\"emission\":{\"color\":[%g,%g,%g],\"scale\":1}}]}",
+             W, W, accel, H, sigma, R, Le[0], Le[1], Le[2]);
+    hz_scene *s = tl_render(tl_write_scene("emissive_sphere", json), NULL, NULL);
+    CHECK(s != NULL, "emissive sphere (%s) renders", accel);
+    if (!s) return;
+    int bad = 0;
+    double px = H / W;
+    for (int y = 0; y < W; ++y)
+        for (int x = 0; x < W; ++x) {
+            /* expected pixel value: the analytic radiance under the tent filter */
+            double num = 0, den = 0;
+            const int K = 40;
+            for (int j = 0; j < K; ++j)
+                for (int i = 0; i < K; ++i) {
+                    double du = -1 + (i + 0.5) * 2.0 / K, dv = -1 + (j + 0.5) * 2.0 / K;
+                    double w = tent(du) * tent(dv);
+                    double wx = (x + 0.5 + du) * px - H / 2, wy = H / 2 - (y + 0.5 + dv) * px;
+                    double r2 = wx * wx + wy * wy;
+                    double chord = r2 < R * R ? 2 * sqrt(R * R - r2) : 0;
+                    num += w * (1 - exp(-sigma * chord));
+                    den += w;
+                }
+            double f = num / den, m[4], v[4];
+            hz_film_pixel(s, x, y, m, v);
+            /* albedo 0: each sample is Le or 0, a Bernoulli(f) sample, so its standard error is
+               known exactly (the sample variance is unreliable where f is near 1) */
+            (void)v;
+            for (int c = 0; c < 3; ++c)
+                if (fabs(m[c] - Le[c] * f) > 4 * Le[c] * sqrt(f * (1 - f) / 128) + 2e-3 * Le[c]) {
+                    if (bad++ < 3)
+                        fprintf(stderr, "  pixel %d,%d ch %d: %.4f, expected %.4f\n", x, y, c, m[c], Le[c] * f);
+                }
+        }
+    CHECK(bad == 0, "%s: %d pixel channels off Le·(1 − e^(−σ·chord))", accel, bad);
+    hz_scene_free(s);
+}
+
+/* smoke1's density doubles as its emission grid; the view is a sliver much narrower than a
+   voxel, so the image is one ray, integrated here by quadrature with the grid API */
+static void grid_emission(void) {
+    char file[4096];
+    snprintf(file, sizeof file, "%s/scenes/data/smoke1_blosc.nvdb", HZ_SOURCE_DIR);
+    const double k = 0.6, scale = 0.8; /* density_scale (per voxel unit) and emission scale */
+    char json[8192];
+    snprintf(json, sizeof json,
+             "{\"format\":\"haze-1\",\"render\":{\"width\":4,\"height\":4,\"spp\":512},"
+             "\"camera\":{\"type\":\"orthographic\",\"height\":0.002,\"transform\":[{\"translate\":[55.3,60.2,300]}]},"
+             "\"volumes\":[{\"density\":{\"type\":\"nanovdb\",\"file\":\"%s\"},\"density_scale\":%g,"
+             "\"albedo\":[0,0,0],\"emission\":{\"grid\":\"density\",\"color\":[1,0.5,0.25],\"scale\":%g}}]}",
+             file, k, scale);
+    hz_scene *s = tl_render(tl_write_scene("grid_emission", json), NULL, NULL);
+    CHECK(s != NULL, "grid emission renders");
+    if (!s) return;
+    double sum[3] = {0}, var[3] = {0};
+    for (int y = 0; y < 4; ++y)
+        for (int x = 0; x < 4; ++x) {
+            double m[4], v[4];
+            hz_film_pixel(s, x, y, m, v);
+            for (int c = 0; c < 3; ++c) { sum[c] += m[c] / 16; var[c] += v[c] / 256; }
+        }
+    hz_scene_free(s);
+    nvdb_grid *g;
+    hz_error err;
+    CHECK(nvdb_grid_open(file, "density", NVDB_SCALAR, &g, &err) == HZ_OK, "open: %s", err.message);
+    if (!g) return;
+    box3 b = nvdb_grid_bounds(g);
+    double L = 0, T = 1, dt = 0.01;
+    for (double z = b.hi.z; z > b.lo.z; z -= dt) {
+        float d = nvdb_grid_sample(g, v3(55.3f, 60.2f, (float)(z - 0.5 * dt)));
+        double sig = k * d, e = scale * d;
+        /* exact on a piece of constant σ: emission σ·E·∫T = E·(1 − e^(−σ dt))·T */
+        L += T * e * (1 - exp(-sig * dt));
+        T *= exp(-sig * dt);
+    }
+    nvdb_grid_close(g);
+    const double col[3] = {1, 0.5, 0.25};
+    for (int c = 0; c < 3; ++c)
+        CHECK(fabs(sum[c] - col[c] * L) <= 4 * sqrt(var[c]) + 3e-3 * col[c] * L + 1e-6,
+              "grid emission channel %d: %.5f, quadrature %.5f (se %.2g)", c, sum[c], col[c] * L, sqrt(var[c]));
+    CHECK(L > 0.05, "the test ray must cross emitting smoke (L = %g)", L);
+}
+
+int main(void) {
+    emissive_sphere("octree");
+    emissive_sphere("none");
+    grid_emission();
+    return tl_finish("test_emission");
+}
