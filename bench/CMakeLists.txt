@@ -9,3 +9,9 @@ add_executable(transmittance ${CMAKE_CURRENT_SOURCE_DIR}/transmittance.c)
 target_link_libraries(transmittance PRIVATE haze)
 target_compile_definitions(transmittance PRIVATE _POSIX_C_SOURCE=200809L)
 set_target_properties(transmittance PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
+
+# alpha_noise: alpha-pass noise and cost with delta against ratio tracking.
+add_executable(alpha_noise ${CMAKE_CURRENT_SOURCE_DIR}/alpha_noise.c)
+target_link_libraries(alpha_noise PRIVATE haze)
+target_compile_definitions(alpha_noise PRIVATE _POSIX_C_SOURCE=200809L)
+set_target_properties(alpha_noise PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
