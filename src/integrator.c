@@ -123,11 +123,13 @@ static vec3 direct_light(const hz_scene *s, const vertex *x, const agg_stack *st
         spdf = bsdf_pdf(x->m, x->h->ns, x->h->ng, wo, ls.wi);
         o = surf_spawn(x->h, ls.wi);
     }
+    int mode = s->render.light_sampling;
+    if (mode == LIGHTS_PHASE && !ls.delta) return v3s(0); /* phase sampling alone finds it */
     float T = shadow(s, st, o, ls.wi, ls.dist, li, time, g, c);
     if (T == 0) return v3s(0);
     /* with light links the two techniques would see different media (unlinked volumes are
        null matter only for shadow rays), so direct light comes from NEE alone */
-    float w = ls.delta || s->any_links ? 1.0f : smp_power_heuristic(ls.pdf * l->select, spdf);
+    float w = ls.delta || s->any_links || mode == LIGHTS_LIGHT ? 1.0f : smp_power_heuristic(ls.pdf * l->select, spdf);
     return v3_scale(v3_mul(ls.li, f), T * w / (ls.pdf * l->select));
 }
 
@@ -159,9 +161,10 @@ static void add(integ_result *out, vec3 x, int depth) {
 }
 
 /* MIS weight of an emitter that a sampled ray reached (prev_pdf: the sampling pdf there). */
-static float emitter_weight(int cls, int prev_delta, float prev_pdf, const light *l, vec3 o,
+static float emitter_weight(const hz_scene *s, int cls, int prev_delta, float prev_pdf, const light *l, vec3 o,
                             vec3 d) {
     if (cls == RAY_CAMERA || prev_delta) return 1.0f;
+    if (s->render.light_sampling != LIGHTS_MIS) return s->render.light_sampling == LIGHTS_PHASE ? 1.0f : 0.0f;
     return smp_power_heuristic(prev_pdf, light_pdf(l, o, d) * l->select);
 }
 
@@ -220,7 +223,7 @@ void integ_radiance(const hz_scene *s, ray3 r, rng *g, integ_counters *c, integ_
         if (light_hit_i >= 0) {
             if (cls == RAY_CAMERA || !s->any_links) {
                 const light *l = &s->lights[light_hit_i];
-                float w = emitter_weight(cls, prev_delta, prev_pdf, l, r.o, r.d);
+                float w = emitter_weight(s, cls, prev_delta, prev_pdf, l, r.o, r.d);
                 add(out, v3_mul(beta, v3_scale(light_emitted(l, &r, t_light), w)), depth);
             }
             break;
@@ -230,7 +233,7 @@ void integ_radiance(const hz_scene *s, ray3 r, rng *g, integ_counters *c, integ_
                 for (int i = 0; i < s->nlights; ++i) {
                     const light *l = &s->lights[i];
                     if (l->type != LIGHT_ENVIRONMENT) continue;
-                    float w = emitter_weight(cls, prev_delta, prev_pdf, l, r.o, r.d);
+                    float w = emitter_weight(s, cls, prev_delta, prev_pdf, l, r.o, r.d);
                     add(out, v3_mul(beta, v3_scale(light_environment(l, r.d), w)), depth);
                 }
             if (cls == RAY_CAMERA) add(out, v3_mul(beta, light_distant_disks(s, r.d)), depth);

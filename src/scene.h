@@ -21,6 +21,8 @@ enum { RAY_CAMERA = 0, RAY_SHADOW = 1, RAY_INDIRECT = 2, RAY_CLASSES = 3 };
 enum { ACCEL_OCTREE = 0, ACCEL_GRID = 1, ACCEL_NONE = 2 };
 enum { ALPHA_DELTA = 0, ALPHA_RATIO = 1 };
 enum { SPACE_WORLD = 0, SPACE_CAMERA = 1 };
+/* render.light_sampling (an extension): how direct light is estimated */
+enum { LIGHTS_MIS = 0, LIGHTS_LIGHT = 1, LIGHTS_PHASE = 2 };
 
 enum {
     AOV_ALBEDO = 1u << 0,
@@ -50,6 +52,7 @@ typedef struct render_params {
     int grid_resolution;  /* cells per axis of the grid baseline */
     octree_params octree;
     unsigned aovs;        /* AOV_* bits */
+    int light_sampling;   /* LIGHTS_*: MIS of light and phase/BSDF sampling, or one alone */
 } render_params;
 
 /* A transform that may move: n == 1 is static. Times increase. */

@@ -593,8 +593,10 @@ static hz_status read_aovs(ctx *c, const json_t *v, unsigned *out) {
 
 static hz_status read_render(ctx *c, const json_t *o) {
     static const char *const keys[] = {"width", "height", "spp", "max_depth", "seed", "threads", "output", "alpha",
-                                       "alpha_estimator", "accel", "grid_resolution", "octree", "aovs", NULL};
+                                       "alpha_estimator", "accel", "grid_resolution", "octree", "aovs",
+                                       "light_sampling", NULL};
     static const char *const estimators[] = {"delta", "ratio"};
+    static const char *const samplings[] = {"mis", "light", "phase"};
     static const char *const accels[] = {"octree", "grid", "none"};
     render_params *r = &c->s->render;
     if (o) TRY(check_object(c, o, keys, ""));
@@ -613,6 +615,7 @@ static hz_status read_render(ctx *c, const json_t *o) {
     TRY(get_enum(c, o, "alpha_estimator", OPT, ALPHA_DELTA, estimators, 2, "delta, ratio", &r->alpha_estimator));
     TRY(get_enum(c, o, "accel", OPT, ACCEL_OCTREE, accels, 3, "grid, none, octree", &r->accel));
     TRY(get_int(c, o, "grid_resolution", 16, 1, 1024, &r->grid_resolution));
+    TRY(get_enum(c, o, "light_sampling", OPT, LIGHTS_MIS, samplings, 3, "light, mis, phase", &r->light_sampling));
     r->octree.threshold = 1.442f;
     r->octree.max_depth = 12;
     r->octree.space = SPACE_WORLD;
