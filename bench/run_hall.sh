@@ -10,6 +10,7 @@
 #              HALL_SIZE (160x90), HALL_NONE_MAX (100: above this N, accel none runs at
 #              HALL_NONE_SPP (1) spp, since it queries every volume at every collision; its
 #              per-ray counts do not depend on spp, and its seconds are scaled to HALL_SPP),
+#              HALL_NONE_SKIP (1000: above this N accel none is not run at all),
 #              HALL_T ("0.5 1.442 4": octree thresholds swept at HALL_T_N (1000)),
 #              HALL_OUT (BUILD_DIR/hall), HALL_THREADS (0 = all cores)
 set -euo pipefail
@@ -28,6 +29,7 @@ ref_spp=${HALL_REF_SPP:-256}
 size=${HALL_SIZE:-160x90}
 none_max=${HALL_NONE_MAX:-100}
 none_spp=${HALL_NONE_SPP:-1}
+none_skip=${HALL_NONE_SKIP:-1000}
 tsweep=${HALL_T:-"0.5 1.442 4"}
 t_n=${HALL_T_N:-1000}
 threads=${HALL_THREADS:-0}
@@ -52,6 +54,10 @@ for n in $ns; do
         grid16) args=(--accel grid --grid-resolution 16) ;;
         grid64) args=(--accel grid --grid-resolution 64) ;;
         none)
+            if [ "$n" -gt "$none_skip" ]; then
+                echo "{\"n\":$n,\"accel\":\"none\",\"skipped\":true}" >> "$rows"
+                continue
+            fi
             args=(--accel none)
             [ "$n" -gt "$none_max" ] && run_spp=$none_spp ;;
         esac
