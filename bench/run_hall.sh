@@ -10,7 +10,10 @@
 #              HALL_SIZE (160x90), HALL_NONE_MAX (100: above this N, accel none runs at
 #              HALL_NONE_SPP (1) spp, since it queries every volume at every collision; its
 #              per-ray counts do not depend on spp, and its seconds are scaled to HALL_SPP),
+#              HALL_NONE_SIZE (40x22: the image size of those reduced runs; a uniform subsample
+#              of the frame's rays, so per-ray counts stay comparable; no RMSE for them),
 #              HALL_NONE_SKIP (1000: above this N accel none is not run at all),
+#              HALL_APPEND (set to 1 to add rows to an earlier run's table instead of starting anew),
 #              HALL_T ("0.5 1.442 4": octree thresholds swept at HALL_T_N (1000)),
 #              HALL_OUT (BUILD_DIR/hall), HALL_THREADS (0 = all cores)
 set -euo pipefail
@@ -30,12 +33,13 @@ size=${HALL_SIZE:-160x90}
 none_max=${HALL_NONE_MAX:-100}
 none_spp=${HALL_NONE_SPP:-1}
 none_skip=${HALL_NONE_SKIP:-1000}
+none_size=${HALL_NONE_SIZE:-40x22}
 tsweep=${HALL_T:-"0.5 1.442 4"}
 t_n=${HALL_T_N:-1000}
 threads=${HALL_THREADS:-0}
 mkdir -p "$out"
 rows=$out/rows.jsonl
-: > "$rows"
+[ "${HALL_APPEND:-0}" = 1 ] || : > "$rows"
 
 for n in $ns; do
     ref=$out/ref_$n
@@ -48,6 +52,7 @@ for n in $ns; do
     fi
     for cfg in $cfgs; do
         run_spp=$spp
+        run_size=$size
         case $cfg in
         octreeT*) args=(--accel octree --threshold "${cfg#octreeT}") ;;
         octree) args=(--accel octree) ;;
@@ -59,10 +64,13 @@ for n in $ns; do
                 continue
             fi
             args=(--accel none)
-            [ "$n" -gt "$none_max" ] && run_spp=$none_spp ;;
+            if [ "$n" -gt "$none_max" ]; then
+                run_spp=$none_spp
+                run_size=$none_size
+            fi ;;
         esac
         base=$out/${cfg}_$n
-        python3 "$here/hall.py" "$n" "$base.json" "${args[@]}" --spp "$run_spp" --size "$size"
+        python3 "$here/hall.py" "$n" "$base.json" "${args[@]}" --spp "$run_spp" --size "$run_size"
         echo "hall N=$n: $cfg at $run_spp spp" >&2
         t0=$(date +%s.%N)
         "$haze" render "$base.json" -o "$base.exr" -q --stats "$base.stats.json" --threads "$threads"
@@ -70,11 +78,17 @@ for n in $ns; do
         echo "{\"wall\": $(python3 -c "print($t1 - $t0)")}" > "$base.wall.json"
         "$haze" info --json "$base.json" > "$base.info.json"
         "$tool" accel "$base.json" > "$base.accel.json"
-        "$tool" rmse "$base.exr" "$ref.exr" > "$base.rmse.json"
-        python3 - "$n" "$cfg" "$base" "$run_spp" "$spp" >> "$rows" <<'EOF'
+        if [ "$run_size" = "$size" ]; then
+            "$tool" rmse "$base.exr" "$ref.exr" > "$base.rmse.json"
+        else
+            echo '{"rmse": null}' > "$base.rmse.json"
+        fi
+        python3 - "$n" "$cfg" "$base" "$run_spp" "$spp" "$size" "$run_size" >> "$rows" <<'EOF'
 import json, sys
 n, cfg, base = int(sys.argv[1]), sys.argv[2], sys.argv[3]
 scale = float(sys.argv[5]) / float(sys.argv[4])  # seconds at HALL_SPP when run at fewer spp
+w, h = (int(x) for x in sys.argv[7].split("x")); W, H = (int(x) for x in sys.argv[6].split("x"))
+scale *= (W * H) / (w * h)                       # and at the full size when run smaller
 st = json.load(open(base + ".stats.json"))
 info = json.load(open(base + ".info.json"))
 acc = json.loads(open(base + ".accel.json").readline())
@@ -91,7 +105,7 @@ print(json.dumps({
     "evals_per_camera_ray": st["density_evaluations"] / cam,
     "segments_per_camera_ray": st["segments"] / cam,
     "evals_per_segment": st["density_evaluations"] / max(st["segments"], 1),
-    "rmse": rm["rmse"], "coverage": rm["coverage"],
+    "rmse": rm["rmse"], **({"coverage": rm["coverage"]} if "coverage" in rm else {}),
     "build_seconds": agg.get("build_seconds", st["build_seconds"]),
     "bytes": nbytes if nbytes is not None else acc.get("bytes"),
     "nodes": acc.get("nodes", acc.get("cells")), "max_depth": acc.get("max_depth")}))
@@ -105,7 +119,7 @@ rows = [json.loads(l) for l in open(sys.argv[1])]
 print("hall benchmark: %s, %s spp (reference: octree, %s spp, another seed)" % (sys.argv[4], sys.argv[2], sys.argv[3]))
 print("evaluations and segments count every ray of a sample (camera, alpha, shadow, indirect) per camera ray")
 print("wall s: the whole haze render process (load, build, render, write); render s: haze's own figure")
-print("accel*: rendered at fewer spp; its seconds are scaled to the others' spp, its RMSE is at its own spp")
+print("accel*: rendered at fewer spp (and a smaller image); its seconds are scaled to the others' spp and size")
 print("octreeT<T>: the octree with render.octree.threshold T")
 hdr = ("N", "accel", "wall s", "render s", "evals/ray", "segs/ray", "evals/seg", "RMSE", "build s", "MB",
        "nodes|cells")
@@ -116,7 +130,7 @@ for r in rows:
         print(fmt % (r["n"], r["accel"], "skipped", "", "", "", "", "", "", "", ""))
         continue
     print(fmt % (r["n"], r["accel"], "%.2f" % r["wall"], "%.3f" % r["seconds"], "%.2f" % r["evals_per_camera_ray"],
-                 "%.2f" % r["segments_per_camera_ray"], "%.3f" % r["evals_per_segment"], "%.5f" % r["rmse"],
+                 "%.2f" % r["segments_per_camera_ray"], "%.3f" % r["evals_per_segment"], "%.5f" % r["rmse"] if r["rmse"] is not None else "-",
                  "%.3f" % r["build_seconds"], "%.2f" % (r["bytes"] / 1e6) if r["bytes"] is not None else "?",
                  r["nodes"] if r["nodes"] is not None else ""))
 cov = {}
