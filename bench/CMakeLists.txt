@@ -15,3 +15,10 @@ add_executable(alpha_noise ${CMAKE_CURRENT_SOURCE_DIR}/alpha_noise.c)
 target_link_libraries(alpha_noise PRIVATE haze)
 target_compile_definitions(alpha_noise PRIVATE _POSIX_C_SOURCE=200809L)
 set_target_properties(alpha_noise PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
+
+# fire: equal-time RMSE of volume emission by the collision estimator, volume-light NEE and
+# NEE with the visibility term (run: build/bench/fire scenes/fire.json).
+add_executable(fire ${CMAKE_CURRENT_SOURCE_DIR}/fire.c)
+target_link_libraries(fire PRIVATE haze)
+target_compile_definitions(fire PRIVATE _POSIX_C_SOURCE=200809L)
+set_target_properties(fire PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)

@@ -11,6 +11,7 @@
 #include "surface.h"
 #include "render.h"
 #include "volume.h"
+#include "vlight.h"
 
 static double now_seconds(void) {
     struct timespec ts;
@@ -79,6 +80,7 @@ hz_status hz_scene_load(const char *path, const hz_overrides *ov, hz_scene **out
         snprintf(msg, sizeof msg, "%s", err->message);
         hz_errorf(err, st, "%s: shapes: %s", path, msg);
     }
+    if (st == HZ_OK) st = vl_prepare(s, err); /* volume lights: after volumes and aggregates */
     if (st == HZ_OK) st = light_prepare(s, err);
     if (st == HZ_OK) light_prepare_selection(s, s->naggregates > 0 ? s->aggregates[0].bounds : box_empty());
     if (st == HZ_OK) st = film_create(&s->film, s->render.width, s->render.height, s->render.aovs, err);
@@ -98,6 +100,7 @@ void hz_scene_free(hz_scene *s) {
         nvdb_grid_close(s->volumes[i].emit_grid);
         s->volumes[i].emit_grid = NULL;
     }
+    vl_free(s); /* volume lights */
     light_free_all(s);
     surf_free(s->surfaces);
     s->surfaces = NULL;

@@ -1,13 +1,15 @@
 /* integrator: volumetric path tracing through surfaces and interior aggregates — delta-
    tracking free flight in the aggregate on top of the ray's stack, next-event estimation with
    MIS against phase and BSDF sampling, Russian roulette, emission, light links, matte
-   holdouts — and the alpha pass. */
+   holdouts, emissive volumes as light sources (vlight.h), equiangular sampling toward
+   sphere and quad lights — and the alpha pass. */
 #include "integrator.h"
 #include "bsdf.h"
 #include "light.h"
 #include "nanovdb.h"
 #include "sampling.h"
 #include "surface.h"
+#include "vlight.h"
 
 /* ---------------------------------------------------------------- the aggregate stack */
 
@@ -96,7 +98,7 @@ typedef struct vertex {
 /* One light, chosen by its selection probability; lights a volume is not linked to give
    nothing. Returns the scattering-weighted, MIS-weighted estimate, without the throughput. */
 static vec3 direct_light(const hz_scene *s, const vertex *x, const agg_stack *st, float time, rng *g,
-                         integ_counters *c) {
+                         integ_counters *c, int *chosen) {
     float u = rng_f(g), cum = 0;
     int li = -1;
     for (int i = 0; i < s->nlights; ++i) {
@@ -105,6 +107,7 @@ static vec3 direct_light(const hz_scene *s, const vertex *x, const agg_stack *st
         cum += s->lights[i].select;
         if (u < cum) break;
     }
+    *chosen = li;
     if (li < 0 || (x->v && !vol_linked(x->v, li))) return v3s(0);
     const light *l = &s->lights[li];
     float u1 = rng_f(g), u2 = rng_f(g);
@@ -149,6 +152,200 @@ static vec3 vol_emission(const volume *v, vec3 p) {
     }
 }
 
+/* Volume emission that a ray from o along unit d picks up at its first real collision: the
+   collision estimator's (1 − albedo)·Le there when the collider is a volume light, else 0
+   (other emitters are left to path continuation, with weight 1). It walks exactly what the
+   path's continuation ray would (ray class indirect, the aggregate stack through index-
+   matched interfaces, stopped by other surfaces and by emitters), so given d the two
+   techniques below estimate the same ∫ T σa Le along d, and MIS between them is exact. */
+static vec3 emission_ray(const hz_scene *s, const agg_stack *stk, vec3 o, vec3 d, float time, rng *g,
+                         integ_counters *c) {
+    ray3 r = {o, d, time};
+    agg_stack st = *stk;
+    ++c->shadow_rays;
+    for (int crossings = 0; crossings < 4 * HZ_STACK_MAX; ++crossings) {
+        surf_hit h;
+        int hs = s->surfaces && surf_intersect(s->surfaces, &r, 0.0f, INFINITY, VIS_INDIRECT, &h);
+        float t_surf = hs ? h.t : INFINITY, t_light = t_surf, t_vol;
+        int lh = light_hit(s, &r, 0.0f, t_surf, &t_light) >= 0;
+        const aggregate *agg = stack_top(s, &st);
+        int vi;
+        if (agg && trk_free_flight(s, agg, &r, lh ? t_light : t_surf, RAY_INDIRECT, g, &c->trk, &t_vol, &vi)) {
+            const volume *v = &s->volumes[vi];
+            if (!v->vlight || v->matte) return v3s(0);
+            return v3_mul(v3_sub(v3s(1), v->albedo), vol_emission(v, ray_at(&r, t_vol)));
+        }
+        if (lh || !hs) return v3s(0);
+        const material *m = &s->materials[h.material];
+        if (!index_matched(m) || !stack_cross(&st, m, h.shape, h.front)) return v3s(0);
+        r.o = surf_spawn(&h, r.d);
+    }
+    return v3s(0);
+}
+
+/* Next-event estimation of the volume lights (vlight.h), as a direction technique: a point y
+   drawn from the tables (in proportion to σa·Le, times visibility) gives the direction
+   ω = (y − x)/|y − x|, whose solid-angle pdf vl_dir_pdf is the table's pdf integrated along
+   the ray (∫ pdf_V t² dt, exact by a DDA over the cells); along ω the emission is estimated by
+   the collision estimator of emission_ray. Phase or BSDF sampling estimates the same
+   quantity along its own direction (the path's next collision), so the two are combined by
+   the power heuristic on their direction pdfs, which are both known exactly: the NEE weight
+   here, the phase weight at the path's next collision (integ_radiance). Since f = pdf for
+   phase sampling, w·f/pdf_vl <= 1/2: no fireflies from vertices inside or next to a dense
+   emitter, where a point-to-point estimator (σa·Le·T/(pdf_V·r²)) has them. */
+static vec3 direct_vlights(const hz_scene *s, const vertex *x, const agg_stack *st, float time, rng *g,
+                           integ_counters *c) {
+    float u0 = rng_f(g), u1 = rng_f(g), u2 = rng_f(g), u3 = rng_f(g), u4 = rng_f(g);
+    vl_sample vs;
+    if (!vl_sample_point(s, u0, u1, u2, u3, u4, &vs)) return v3s(0);
+    vec3 to = v3_sub(vs.p, x->p);
+    float d = v3_len(to);
+    if (!(d > 0)) return v3s(0);
+    vec3 wi = v3_scale(to, 1.0f / d), f, o = x->p;
+    float spdf;
+    agg_stack st2 = *st;
+    if (x->v) {
+        spdf = smp_hg_pdf(x->v->anisotropy, v3_dot(x->wd, wi));
+        f = v3s(spdf);
+    } else {
+        vec3 wo = v3_scale(x->wd, -1);
+        f = bsdf_eval(x->m, x->h->ns, x->h->ng, wo, wi);
+        if (v3_is_zero(f)) return v3s(0);
+        spdf = bsdf_pdf(x->m, x->h->ns, x->h->ng, wo, wi);
+        o = surf_spawn(x->h, wi);
+        /* a transmitted direction enters or leaves the surface's interior, as the BSDF sample
+           of the path would: the emission ray must walk the same aggregates */
+        if ((v3_dot(wi, x->h->ng) > 0) != (v3_dot(wo, x->h->ng) > 0) &&
+            !stack_cross(&st2, x->m, x->h->shape, x->h->front))
+            return v3s(0);
+    }
+    float pdf = vl_dir_pdf(s, x->p, wi);
+    if (!(pdf > 0)) return v3s(0);
+    vec3 le = emission_ray(s, &st2, o, wi, time, g, c);
+    if (v3_is_zero(le)) return v3s(0);
+    return v3_scale(v3_mul(f, le), smp_power_heuristic(pdf, spdf) / pdf);
+}
+
+/* ---------------------------------------------------------------- equiangular sampling */
+
+/* Equiangular sampling (Kulla & Fajardo 2012) of single scattering toward sphere and quad
+   lights, combined with distance sampling by MIS (render.equiangular). Each free-flight
+   segment [a, b] of a ray (its part inside the aggregate's bounds) gets one extra estimate:
+   a light L picked as direct_light picks, a point t with the equiangular pdf toward L's
+   centre, and T(0, t)·Σ σt·albedo·phase·Li·T_L / (p_eq(t)·pdf_L·select_L), T by ratio
+   tracking. The distance technique's direct light toward L at a collision t (NEE and the
+   phase-sampled hit of L from t) is weighted by w_d(t) and the equiangular estimate by
+   w_eq(t) = 1 − w_d(t), both from the power heuristic of p_eq(t) against a deterministic
+   stand-in for the distance pdf, p̃(t) = σ_n(t)·e^(−σ(t)·t) (σ_n: the non-matte extinction
+   at t, σ: all of it; the true pdf, σ_n·T(0, t), is not known in closed form). Weights
+   that sum to 1 at every t keep the sum unbiased whatever the stand-in; it only steers which
+   technique carries which part (equiangular near the light in thin media, distance sampling
+   in dense ones). The equiangular point uses light sampling alone, since nothing continues
+   from it. Off with light links, with light_sampling "phase", and with moving volumes. */
+typedef struct eq_seg {
+    int on;
+    vec3 o, d;                /* the segment's ray */
+    float a, b;               /* its part inside the aggregate's bounds */
+    const aggregate *agg;
+    int cls;                  /* the ray class free flight used */
+} eq_seg;
+
+static int eq_enabled(const hz_scene *s) {
+    if (!s->render.equiangular || s->any_links || s->render.light_sampling == LIGHTS_PHASE) return 0;
+    for (int i = 0; i < s->nvolumes; ++i)
+        if (s->volumes[i].xf.n > 1) return 0;
+    return 1;
+}
+
+/* The point equiangular sampling aims at for light l, when it is a sphere or a quad. */
+static int eq_target(const light *l, vec3 *c) {
+    if (l->type == LIGHT_SPHERE) *c = l->center;
+    else if (l->type == LIGHT_QUAD) *c = v3_add(l->corner, v3_scale(v3_add(l->edge_u, l->edge_v), 0.5f));
+    else return 0;
+    return 1;
+}
+
+static void eq_frame(const eq_seg *q, vec3 c, float *delta, float *D, float *ta, float *tb) {
+    vec3 oc = v3_sub(c, q->o);
+    *delta = v3_dot(oc, q->d);
+    *D = fmaxf(v3_len(v3_sub(oc, v3_scale(q->d, *delta))), 1e-4f);
+    *ta = atan2f(q->a - *delta, *D);
+    *tb = atan2f(q->b - *delta, *D);
+}
+
+static float eq_pdf(const eq_seg *q, vec3 c, float t) {
+    float delta, D, ta, tb;
+    eq_frame(q, c, &delta, &D, &ta, &tb);
+    if (!(tb > ta) || t < q->a || t > q->b) return 0.0f;
+    float x = t - delta;
+    return D / ((tb - ta) * (D * D + x * x));
+}
+
+/* Non-matte and total extinction at p of the segment's volumes (static: volumes move not). */
+static void eq_sigma(const hz_scene *s, const eq_seg *q, vec3 p, float *nm, float *all, vec3 wd, vec3 wi,
+                     vec3 *scat, trk_counters *c) {
+    *nm = *all = 0;
+    if (scat) *scat = v3s(0);
+    unsigned bit = 1u << q->cls;
+    for (int k = 0; k < q->agg->nvolumes; ++k) {
+        const volume *v = &s->volumes[q->agg->volumes[k]];
+        if (!(v->visibility & bit) || !box_inside(v->world_bounds, p)) continue;
+        vec3 lp = xf_point(&v->to_local, p);
+        if (!box_inside(v->density.bounds, lp)) continue;
+        ++c->density_evals;
+        float e = dens_eval(&v->density, lp) * v->density_scale;
+        *all += e;
+        if (v->matte) continue;
+        *nm += e;
+        if (scat) *scat = v3_add(*scat, v3_scale(v->albedo, e * smp_hg_pdf(v->anisotropy, v3_dot(wd, wi))));
+    }
+}
+
+/* w_d(t): the distance technique's weight for light target c at the collision p = o + d·t. */
+static float eq_weight_distance(const hz_scene *s, const eq_seg *q, vec3 c, vec3 p, float t, trk_counters *tc) {
+    float nm, all;
+    eq_sigma(s, q, p, &nm, &all, q->d, q->d, NULL, tc);
+    float pd = nm * expf(-all * t);
+    return smp_power_heuristic(pd, eq_pdf(q, c, t));
+}
+
+static vec3 eq_direct(const hz_scene *s, const eq_seg *q, const agg_stack *st, float time, rng *g,
+                      integ_counters *c) {
+    float u = rng_f(g), cum = 0, ut = rng_f(g), u1 = rng_f(g), u2 = rng_f(g);
+    int li = -1;
+    for (int i = 0; i < s->nlights; ++i) {
+        if (s->lights[i].select <= 0) continue;
+        li = i;
+        cum += s->lights[i].select;
+        if (u < cum) break;
+    }
+    vec3 ct;
+    if (li < 0 || !eq_target(&s->lights[li], &ct)) return v3s(0);
+    const light *l = &s->lights[li];
+    float delta, D, ta, tb;
+    eq_frame(q, ct, &delta, &D, &ta, &tb);
+    if (!(tb > ta)) return v3s(0);
+    float t = delta + D * tanf(ta + ut * (tb - ta));
+    t = fminf(fmaxf(t, q->a), q->b);
+    float pe = eq_pdf(q, ct, t);
+    if (!(pe > 0)) return v3s(0);
+    vec3 p = v3_madd(q->o, q->d, t);
+    light_sample ls;
+    if (!light_sample_at(l, p, u1, u2, &ls) || !(ls.pdf > 0)) return v3s(0);
+    float nm, all;
+    vec3 scat;
+    eq_sigma(s, q, p, &nm, &all, q->d, ls.wi, &scat, &c->trk);
+    if (v3_is_zero(scat)) return v3s(0);
+    float w = smp_power_heuristic(pe, nm * expf(-all * t));
+    if (!(w > 0)) return v3s(0);
+    ray3 r = {q->o, q->d, time};
+    float T0 = trk_transmittance(s, q->agg, &r, t, q->cls, -1, g, &c->trk);
+    if (!(T0 > 0)) return v3s(0);
+    float Tl = shadow(s, st, p, ls.wi, ls.dist, li, time, g, c);
+    if (!(Tl > 0)) return v3s(0);
+    return v3_scale(v3_mul(scat, ls.li), T0 * Tl * w / (pe * ls.pdf * l->select));
+}
+
 /* Adds contribution x, reached after `depth` scattering events, to the result. */
 static void add(integ_result *out, vec3 x, int depth) {
     out->radiance = v3_add(out->radiance, x);
@@ -178,6 +375,11 @@ void integ_radiance(const hz_scene *s, ray3 r, rng *g, integ_counters *c, integ_
     int cls = RAY_CAMERA, depth = 0, prev_delta = 0;
     float prev_pdf = 0; /* pdf of the last phase or BSDF sample, for MIS at emitters */
     float travelled = 0; /* along the camera ray, for the depth AOV across interfaces */
+    int prev_vl = 0;     /* the last vertex ran volume-light NEE and sampled a non-delta direction */
+    vec3 prev_p = zero;  /* that vertex, world (the origin of the volume-light pdf) */
+    int eq = eq_enabled(s);
+    eq_seg prev_q = {0}; /* equiangular: the segment of the last vertex (on = 0: none) */
+    float prev_t = 0;    /* and its distance along it */
     agg_stack st;
     stack_init(&st);
     for (int guard = 0; guard < 1 << 16; ++guard) {
@@ -188,6 +390,15 @@ void integ_radiance(const hz_scene *s, ray3 r, rng *g, integ_counters *c, integ_
         float tmax = light_hit_i >= 0 ? t_light : t_surf;
         const aggregate *agg = stack_top(s, &st);
         int vi;
+        eq_seg eqs = {0}; /* this segment, for equiangular sampling */
+        if (eq && agg && depth < s->render.max_depth && !box_is_empty(agg->bounds)) {
+            float a = 0, b = tmax;
+            if (box_clip_ray(agg->bounds, r.o, v3_inv(r.d), &a, &b) && b > a && isfinite(b)) {
+                eq_seg qq = {1, r.o, r.d, a, b, agg, cls};
+                eqs = qq;
+                add(out, v3_mul(beta, eq_direct(s, &eqs, &st, r.time, g, c)), depth + 1);
+            }
+        }
         if (agg && trk_free_flight(s, agg, &r, tmax, cls, g, &c->trk, &t_vol, &vi)) {
             const volume *v = &s->volumes[vi];
             vec3 p = ray_at(&r, t_vol);
@@ -197,13 +408,27 @@ void integ_radiance(const hz_scene *s, ray3 r, rng *g, integ_counters *c, integ_
             }
             /* a matte volume holds out: it absorbs, and adds no colour of its own */
             if (v->matte) break;
-            if (v->emit.type != EMIT_NONE) /* collision estimator of σa·Le: weight σa/σt */
-                add(out, v3_mul(beta, v3_mul(v3_sub(v3s(1), v->albedo), vol_emission(v, p))), depth);
+            /* collision estimator of σa·Le (weight σa/σt); a volume light's emission after a
+               vertex that ran volume-light NEE is the phase/BSDF technique of that MIS */
+            if (v->emit.type != EMIT_NONE) {
+                float w = v->vlight && prev_vl ? smp_power_heuristic(prev_pdf, vl_dir_pdf(s, prev_p, r.d)) : 1.0f;
+                add(out, v3_mul(beta, v3_scale(v3_mul(v3_sub(v3s(1), v->albedo), vol_emission(v, p)), w)), depth);
+            }
             if (depth >= s->render.max_depth) break;
             beta = v3_mul(beta, v->albedo);
             if (v3_is_zero(beta)) break;
             vertex x = {p, r.d, v, NULL, NULL};
-            add(out, v3_mul(beta, direct_light(s, &x, &st, r.time, g, c)), depth + 1);
+            int li;
+            vec3 dl = direct_light(s, &x, &st, r.time, g, c, &li);
+            vec3 ct;
+            if (eqs.on && li >= 0 && !v3_is_zero(dl) && eq_target(&s->lights[li], &ct))
+                dl = v3_scale(dl, eq_weight_distance(s, &eqs, ct, p, t_vol, &c->trk));
+            add(out, v3_mul(beta, dl), depth + 1);
+            prev_q = eqs;
+            prev_t = t_vol;
+            prev_vl = s->nvlights > 0;
+            prev_p = p;
+            if (prev_vl) add(out, v3_mul(beta, direct_vlights(s, &x, &st, r.time, g, c)), depth + 1);
             if (depth >= 3) { /* Russian roulette on the throughput's largest channel */
                 float q = fminf(0.95f, v3_maxc(beta));
                 if (rng_f(g) >= q) break;
@@ -224,6 +449,9 @@ void integ_radiance(const hz_scene *s, ray3 r, rng *g, integ_counters *c, integ_
             if (cls == RAY_CAMERA || !s->any_links) {
                 const light *l = &s->lights[light_hit_i];
                 float w = emitter_weight(s, cls, prev_delta, prev_pdf, l, r.o, r.d);
+                vec3 ct;
+                if (cls != RAY_CAMERA && prev_q.on && w > 0 && eq_target(l, &ct)) /* equiangular's share */
+                    w *= eq_weight_distance(s, &prev_q, ct, prev_p, prev_t, &c->trk);
                 add(out, v3_mul(beta, v3_scale(light_emitted(l, &r, t_light), w)), depth);
             }
             break;
@@ -254,9 +482,13 @@ void integ_radiance(const hz_scene *s, ray3 r, rng *g, integ_counters *c, integ_
         }
         if (m->type == MAT_MATTE || depth >= s->render.max_depth) break; /* a holdout is black */
         vec3 wo = v3_scale(r.d, -1);
+        int vl_here = 0;
         if (!bsdf_is_delta(m)) {
             vertex x = {h.p, r.d, NULL, &h, m};
-            add(out, v3_mul(beta, direct_light(s, &x, &st, r.time, g, c)), depth + 1);
+            int li;
+            add(out, v3_mul(beta, direct_light(s, &x, &st, r.time, g, c, &li)), depth + 1);
+            vl_here = s->nvlights > 0;
+            if (vl_here) add(out, v3_mul(beta, direct_vlights(s, &x, &st, r.time, g, c)), depth + 1);
         }
         bsdf_sample_out bs;
         float u1 = rng_f(g), u2 = rng_f(g), u3 = rng_f(g);
@@ -271,6 +503,9 @@ void integ_radiance(const hz_scene *s, ray3 r, rng *g, integ_counters *c, integ_
         }
         prev_delta = (bs.flags & BSDF_SPECULAR) != 0;
         prev_pdf = bs.pdf;
+        prev_vl = vl_here && !prev_delta; /* NEE's bsdf_eval has no delta lobe */
+        prev_p = h.p;
+        prev_q.on = 0;
         r.o = surf_spawn(&h, bs.wi);
         r.d = bs.wi;
         cls = RAY_INDIRECT;

@@ -23,6 +23,10 @@ enum { ALPHA_DELTA = 0, ALPHA_RATIO = 1 };
 enum { SPACE_WORLD = 0, SPACE_CAMERA = 1 };
 /* render.light_sampling (an extension): how direct light is estimated */
 enum { LIGHTS_MIS = 0, LIGHTS_LIGHT = 1, LIGHTS_PHASE = 2 };
+/* render.volume_light_sampling (an extension; vlight.h): emission of volumes by the collision
+   estimator alone, or also as next-event-estimation light sources, with or without the
+   visibility term in their importance */
+enum { VLIGHTS_COLLISION = 0, VLIGHTS_NEE = 1, VLIGHTS_VISIBILITY = 2 };
 
 enum {
     AOV_ALBEDO = 1u << 0,
@@ -53,6 +57,9 @@ typedef struct render_params {
     octree_params octree;
     unsigned aovs;        /* AOV_* bits */
     int light_sampling;   /* LIGHTS_*: MIS of light and phase/BSDF sampling, or one alone */
+    int volume_light_sampling;   /* VLIGHTS_* (volume lights, vlight.c) */
+    int volume_light_resolution; /* cells per axis of a volume light's table (vlight.c) */
+    int equiangular;             /* equiangular sampling toward sphere and quad lights (integrator.c) */
 } render_params;
 
 /* A transform that may move: n == 1 is static. Times increase. */
@@ -139,6 +146,8 @@ typedef struct volume {
     int *lights;            /* indices into scene lights */
     unsigned char *linked;  /* per scene light: 1 when linked; NULL = every light (api.c) */
     struct nvdb_grid *emit_grid; /* EMIT_BLACKBODY / EMIT_GRID: the emission grid (api.c) */
+    struct vl_table *vlight; /* volume lights: its sampling table, or NULL (emission by the
+                                collision estimator alone) (vlight.c) */
 } volume;
 
 /* Whether volume v takes part in light l's direct lighting and shadows. */
@@ -158,6 +167,7 @@ struct hz_scene {
     int nvolumes; volume *volumes;
     int any_links;                          /* some volume has a light list */
     int any_matte;                          /* some volume is matte */
+    int nvlights; struct vl_table *vlights; /* volume lights: emissive volumes sampled by NEE (vlight.c) */
     struct surf_scene *surfaces;            /* Embree scene of the shapes, or NULL */
     struct film *film;
     double load_seconds, build_seconds;

@@ -594,9 +594,11 @@ static hz_status read_aovs(ctx *c, const json_t *v, unsigned *out) {
 static hz_status read_render(ctx *c, const json_t *o) {
     static const char *const keys[] = {"width", "height", "spp", "max_depth", "seed", "threads", "output", "alpha",
                                        "alpha_estimator", "accel", "grid_resolution", "octree", "aovs",
-                                       "light_sampling", NULL};
+                                       "light_sampling", "volume_light_sampling", "volume_light_resolution",
+                                       "equiangular", NULL};
     static const char *const estimators[] = {"delta", "ratio"};
     static const char *const samplings[] = {"mis", "light", "phase"};
+    static const char *const vsamplings[] = {"collision", "nee", "visibility"}; /* VLIGHTS_* (vlight.h) */
     static const char *const accels[] = {"octree", "grid", "none"};
     render_params *r = &c->s->render;
     if (o) TRY(check_object(c, o, keys, ""));
@@ -616,6 +618,11 @@ static hz_status read_render(ctx *c, const json_t *o) {
     TRY(get_enum(c, o, "accel", OPT, ACCEL_OCTREE, accels, 3, "grid, none, octree", &r->accel));
     TRY(get_int(c, o, "grid_resolution", 16, 1, 1024, &r->grid_resolution));
     TRY(get_enum(c, o, "light_sampling", OPT, LIGHTS_MIS, samplings, 3, "light, mis, phase", &r->light_sampling));
+    /* volume lights (vlight.h, docs/rendering.md) */
+    TRY(get_enum(c, o, "volume_light_sampling", OPT, VLIGHTS_VISIBILITY, vsamplings, 3, "collision, nee, visibility",
+                 &r->volume_light_sampling));
+    TRY(get_int(c, o, "volume_light_resolution", 16, 1, 256, &r->volume_light_resolution));
+    TRY(get_bool(c, o, "equiangular", 0, &r->equiangular)); /* integrator.c, docs/rendering.md */
     r->octree.threshold = 1.442f;
     r->octree.max_depth = 12;
     r->octree.space = SPACE_WORLD;
