@@ -1019,7 +1019,7 @@ static hz_status read_dense(ctx *c, const json_t *o, dens_field *f) {
         return json_is_array(res) ? bad(c, "expected 3 integers [nx, ny, nz], got %zu", json_array_size(res))
                                   : bad(c, "expected an array of 3 integers [nx, ny, nz], got %s", kind(res));
     for (size_t i = 0; i < 3; ++i) {
-        long long r;
+        long long r = 0;
         IN_INDEX(c, i, read_int(c, json_array_get(res, i), 1, (long long)DENSE_MAX_CELLS, &r));
         f->res[i] = (int)r;
     }
