@@ -52,6 +52,14 @@ target_link_libraries(haze_cli PRIVATE haze)
 target_compile_definitions(haze_cli PRIVATE _POSIX_C_SOURCE=200809L)
 set_target_properties(haze_cli PROPERTIES OUTPUT_NAME haze RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
+# One frame across many processes: src/mpi_render.c holds only stubs unless HAZE_MPI is on.
+option(HAZE_MPI "Build haze with MPI, so that mpirun -np N haze render shares a frame among N processes" OFF)
+if(HAZE_MPI)
+  find_package(MPI REQUIRED COMPONENTS C)
+  target_compile_definitions(haze PUBLIC HAZE_MPI=1)
+  target_link_libraries(haze PUBLIC MPI::MPI_C)
+endif()
+
 enable_testing()
 add_subdirectory(tests)
 if(EXISTS ${CMAKE_SOURCE_DIR}/bench/CMakeLists.txt)

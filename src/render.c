@@ -1,6 +1,7 @@
 /* render: image tiles over a pthread pool. Every sample draws from its own random stream,
    keyed by (seed, pixel, sample, pass), and every pixel is accumulated by one thread in
-   sample order, so the image is bitwise the same for any thread count. */
+   sample order, so the image is bitwise the same for any thread count, and for any split of
+   the pixels among processes (render_frame_part). */
 #include <pthread.h>
 #include <stdatomic.h>
 #include <stdlib.h>
@@ -14,7 +15,7 @@
 #include "render.h"
 #include "sampling.h"
 
-#define TILE 16
+#define TILE RENDER_TILE
 
 /* film channel of each AOV's first component, -1 when not requested */
 typedef struct aov_slots { int albedo, depth, emission, direct, indirect, density_evals; } aov_slots;
@@ -23,7 +24,11 @@ typedef struct job {
     aov_slots aov;
     hz_scene *s;
     film *f;
-    int tiles_x, tiles_y, ntiles;
+    int tiles_x, tiles_y;
+    int ntiles;                /* tiles of this part */
+    int tile0, tile_step;      /* the part's k-th tile is tile0 + k·tile_step (raster order) */
+    int pix_mod, pix_rem;      /* of those tiles' pixels, (x, y) with (x + y) mod pix_mod == pix_rem */
+    int sample0, sample1;      /* the part's samples of each pixel: [sample0, sample1) */
     atomic_int next_tile;
     atomic_ullong samples_done;
 } job;
@@ -57,7 +62,7 @@ static void render_pixel(worker *w, int x, int y) {
     double *sum = &f->sum[pixel * (uint64_t)f->nchannels];
     double *sq = &f->sumsq[pixel * 4];
     float sh0 = s->cam.shutter[0], sh1 = s->cam.shutter[1];
-    for (int i = 0; i < rp->spp; ++i) {
+    for (int i = w->j->sample0; i < w->j->sample1; ++i) {
         rng g;
         rng_seed(&g, rp->seed, pixel, (uint64_t)i, 0);
         /* the pixel filter by importance sampling: a tent of radius 1 pixel */
@@ -106,32 +111,105 @@ static void *worker_main(void *arg) {
     job *j = w->j;
     const render_params *rp = &j->s->render;
     for (;;) {
-        int t = atomic_fetch_add(&j->next_tile, 1);
-        if (t >= j->ntiles) break;
+        int k = atomic_fetch_add(&j->next_tile, 1);
+        if (k >= j->ntiles) break;
+        int t = j->tile0 + k * j->tile_step;
         int tx = t % j->tiles_x, ty = t / j->tiles_x;
         int x0 = tx * TILE, y0 = ty * TILE;
         int x1 = x0 + TILE < rp->width ? x0 + TILE : rp->width;
         int y1 = y0 + TILE < rp->height ? y0 + TILE : rp->height;
+        unsigned long long n = 0;
         for (int y = y0; y < y1; ++y)
-            for (int x = x0; x < x1; ++x) render_pixel(w, x, y);
-        atomic_fetch_add(&j->samples_done, (unsigned long long)(x1 - x0) * (y1 - y0) * rp->spp);
+            for (int x = x0; x < x1; ++x)
+                if (j->pix_mod == 1 || (x + y) % j->pix_mod == j->pix_rem) {
+                    render_pixel(w, x, y);
+                    ++n;
+                }
+        atomic_fetch_add(&j->samples_done, n * (unsigned long long)(j->sample1 - j->sample0));
     }
     return NULL;
 }
 
+/* The pixels and samples of one part: which tiles (tile0 + k·step for k < ntiles), which of
+   their pixels, and which samples of each. */
+static void part_range(const hz_scene *s, const render_part *p, job *j) {
+    const render_params *rp = &s->render;
+    int all = j->tiles_x * j->tiles_y;
+    j->tile0 = 0;
+    j->tile_step = 1;
+    j->ntiles = all;
+    j->pix_mod = 1;
+    j->pix_rem = 0;
+    j->sample0 = 0;
+    j->sample1 = rp->spp;
+    if (p->split == RENDER_SPLIT_PIXELS) {
+        j->pix_mod = p->count;
+        j->pix_rem = p->index;
+    } else if (p->split == RENDER_SPLIT_TILES) {
+        j->tile0 = p->index;
+        j->tile_step = p->count;
+        j->ntiles = all > p->index ? (all - p->index + p->count - 1) / p->count : 0;
+    } else if (p->split == RENDER_SPLIT_BLOCKS) {
+        int a = (int)((int64_t)all * p->index / p->count);
+        int b = (int)((int64_t)all * (p->index + 1) / p->count);
+        j->tile0 = a;
+        j->ntiles = b - a;
+    } else {
+        j->sample0 = (int)((int64_t)rp->spp * p->index / p->count);
+        j->sample1 = (int)((int64_t)rp->spp * (p->index + 1) / p->count);
+    }
+}
+
+uint64_t render_part_samples(const hz_scene *s, const render_part *part) {
+    const render_params *rp = &s->render;
+    job j;
+    j.tiles_x = (rp->width + TILE - 1) / TILE;
+    j.tiles_y = (rp->height + TILE - 1) / TILE;
+    part_range(s, part, &j);
+    uint64_t n = 0;
+    if (j.pix_mod > 1) {
+        /* in each row the owned pixels are every pix_mod-th, from the first x with
+           (x + y) mod pix_mod == pix_rem */
+        for (int y = 0; y < rp->height; ++y) {
+            int x = ((j.pix_rem - y) % j.pix_mod + j.pix_mod) % j.pix_mod;
+            if (x < rp->width) n += (uint64_t)((rp->width - 1 - x) / j.pix_mod + 1);
+        }
+    } else {
+        for (int k = 0; k < j.ntiles; ++k) {
+            int t = j.tile0 + k * j.tile_step, tx = t % j.tiles_x, ty = t / j.tiles_x;
+            int x0 = tx * TILE, y0 = ty * TILE;
+            int x1 = x0 + TILE < rp->width ? x0 + TILE : rp->width;
+            int y1 = y0 + TILE < rp->height ? y0 + TILE : rp->height;
+            n += (uint64_t)(x1 - x0) * (uint64_t)(y1 - y0);
+        }
+    }
+    return n * (uint64_t)(j.sample1 - j.sample0);
+}
+
 hz_status render_frame(hz_scene *s, hz_progress_fn progress, void *user, hz_stats *stats, hz_error *err) {
+    render_part whole = {RENDER_SPLIT_PIXELS, 0, 1};
+    return render_frame_part(s, &whole, 0, progress, user, stats, err);
+}
+
+hz_status render_frame_part(hz_scene *s, const render_part *part, int threads, hz_progress_fn progress,
+                            void *user, hz_stats *stats, hz_error *err) {
     film *f = s->film;
     const render_params *rp = &s->render;
+    if (part->count < 1 || part->index < 0 || part->index >= part->count ||
+        (unsigned)part->split > RENDER_SPLIT_SAMPLES) {
+        hz_errorf(err, HZ_ERR_INVALID, "%s: invalid frame part %d of %d", s->path, part->index, part->count);
+        return HZ_ERR_INVALID;
+    }
     memset(f->sum, 0, sizeof(double) * (size_t)f->width * f->height * f->nchannels);
     memset(f->sumsq, 0, sizeof(double) * (size_t)f->width * f->height * 4);
     f->spp = 0;
-    int nthreads = rp->threads > 0 ? rp->threads : render_default_threads();
+    int nthreads = threads > 0 ? threads : rp->threads > 0 ? rp->threads : render_default_threads();
     job j;
     j.s = s;
     j.f = f;
     j.tiles_x = (rp->width + TILE - 1) / TILE;
     j.tiles_y = (rp->height + TILE - 1) / TILE;
-    j.ntiles = j.tiles_x * j.tiles_y;
+    part_range(s, part, &j);
     j.aov.albedo = film_channel(f, "albedo.R");
     j.aov.depth = film_channel(f, "depth.Z");
     j.aov.emission = film_channel(f, "emission.R");
@@ -145,7 +223,7 @@ hz_status render_frame(hz_scene *s, hz_progress_fn progress, void *user, hz_stat
         hz_errorf(err, HZ_ERR_NOMEM, "%s: out of memory starting %d render threads", s->path, nthreads);
         return HZ_ERR_NOMEM;
     }
-    uint64_t total = (uint64_t)rp->width * rp->height * rp->spp;
+    uint64_t total = render_part_samples(s, part);
     double t0 = now_seconds();
     int started = 0;
     for (int i = 0; i < nthreads; ++i) {
@@ -158,10 +236,11 @@ hz_status render_frame(hz_scene *s, hz_progress_fn progress, void *user, hz_stat
         hz_errorf(err, HZ_ERR_INTERNAL, "%s: could not start a render thread", s->path);
         return HZ_ERR_INTERNAL;
     }
-    /* the calling thread reports progress while the workers render */
-    for (;;) {
+    /* the calling thread reports progress while the workers render (without a callback it
+       only waits for them, so that the render time has no polling delay) */
+    while (progress) {
         uint64_t done = atomic_load(&j.samples_done);
-        if (progress) progress(user, done, total, now_seconds() - t0);
+        progress(user, done, total, now_seconds() - t0);
         if (done >= total) break;
         struct timespec ts = {0, 100 * 1000 * 1000};
         nanosleep(&ts, NULL);
@@ -190,4 +269,43 @@ hz_status render_frame(hz_scene *s, hz_progress_fn progress, void *user, hz_stat
     stats->seed = rp->seed;
     f->spp = rp->spp;
     return HZ_OK;
+}
+
+/* ---------------------------------------------------------------------------------------
+   Public entry points for frames rendered in parts and for sequences
+   --------------------------------------------------------------------------------------- */
+
+hz_status hz_render_part(hz_scene *s, int part, int nparts, hz_progress_fn progress, void *user,
+                         hz_stats *stats, hz_error *err) {
+    render_part p = {RENDER_SPLIT_PIXELS, part, nparts};
+    hz_status st = render_frame_part(s, &p, 0, progress, user, stats, err);
+    if (st == HZ_OK) s->last_render_seconds = stats->render_seconds;
+    return st;
+}
+
+hz_status hz_film_add(hz_scene *dst, const hz_scene *src, hz_error *err) {
+    film *d = dst->film;
+    const film *f = src->film;
+    if (d->width != f->width || d->height != f->height || d->nchannels != f->nchannels ||
+        d->spp != f->spp) {
+        hz_errorf(err, HZ_ERR_INVALID,
+                  "%s: cannot add a %dx%d film with %d channels and %d spp to a %dx%d one with %d "
+                  "channels and %d spp",
+                  src->path, f->width, f->height, f->nchannels, f->spp, d->width, d->height,
+                  d->nchannels, d->spp);
+        return HZ_ERR_INVALID;
+    }
+    size_t n = (size_t)d->width * (size_t)d->height;
+    for (size_t i = 0; i < n * (size_t)d->nchannels; ++i) d->sum[i] += f->sum[i];
+    for (size_t i = 0; i < n * 4; ++i) d->sumsq[i] += f->sumsq[i];
+    return HZ_OK;
+}
+
+hz_status hz_exr_check(const char *path, hz_error *err) {
+    static const char *const rgba[] = {"R", "G", "B", "A"};
+    int w = 0, h = 0;
+    float *px = NULL;
+    hz_status st = image_read_exr(path, rgba, 4, &w, &h, &px, err);
+    free(px);
+    return st;
 }

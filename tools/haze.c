@@ -28,6 +28,14 @@
    Messages
    --------------------------------------------------------------------------------------- */
 
+/* In an MPI job, errors are not printed where they happen: the first one a rank meets in a
+   step is kept here, the ranks agree on the step's outcome (agree_step), and rank 0 prints
+   the message of the lowest failing rank, once. */
+static struct {
+    int on;         /* keep messages instead of printing them */
+    char msg[1024]; /* the first message kept ("" when none), the size of hz_error.message */
+} captured;
+
 /* Prints the one-line error "haze: <message>" and returns the exit status for errors. */
 static int errorf(const char *fmt, ...) {
     char msg[1400];
@@ -38,6 +46,14 @@ static int errorf(const char *fmt, ...) {
     /* the contract is one line: a stray newline would break scripts that read it */
     for (char *p = msg; *p; ++p)
         if (*p == '\n' || *p == '\r') *p = ' ';
+    if (captured.on) {
+        if (!captured.msg[0]) {
+            size_t n = strlen(msg) < sizeof captured.msg ? strlen(msg) : sizeof captured.msg - 1;
+            memcpy(captured.msg, msg, n);
+            captured.msg[n] = '\0';
+        }
+        return EXIT_ERR;
+    }
     fprintf(stderr, "haze: %s\n", msg);
     return EXIT_ERR;
 }
@@ -62,7 +78,12 @@ static const char usage_main[] =
     "  --resolution WxH       image size in pixels, e.g. 1280x720\n"
     "  --png                  also write an sRGB PNG preview beside the EXR (.exr -> .png)\n"
     "  --stats STATS.json     write render statistics as JSON\n"
+    "  --frames A:B           render frames A to B of a sequence: SCENE is a pattern\n"
+    "                         such as shot.%04d.json; complete frames are skipped\n"
     "  -q, --quiet            print no progress and no summary\n"
+    "\n"
+    "Under an MPI launcher (mpirun -np N haze render ...), a haze built with\n"
+    "-DHAZE_MPI=ON shares each frame among the N processes; rank 0 writes the image.\n"
     "\n"
     "info options:\n"
     "  --json                 print the facts as JSON\n"
@@ -83,11 +104,24 @@ static const char usage_render[] =
     "  --png                  also write an sRGB PNG preview: OUT.exr -> OUT.png\n"
     "  --stats STATS.json     write render statistics (rays, density evaluations,\n"
     "                         segments, collisions, timings) as JSON\n"
+    "  --frames A:B           render frames A to B (inclusive) of a sequence: SCENE\n"
+    "                         is a pattern with one integer conversion, such as\n"
+    "                         shot.%04d.json; each frame goes to its scene's\n"
+    "                         render.output, or to -o and --stats written the same\n"
+    "                         way (they need a conversion when A < B); frames whose\n"
+    "                         EXR is complete are skipped, so a rerun after a\n"
+    "                         failure redoes only what is missing\n"
     "  -q, --quiet            print no progress and no summary\n"
     "  -h, --help             print this help and exit\n"
     "\n"
     "Progress goes to stderr: an updating bar on a terminal, else one line per 10%.\n"
-    "Values may also be written as --spp=N.\n";
+    "Values may also be written as --spp=N.\n"
+    "\n"
+    "Many processes: built with -DHAZE_MPI=ON and started by an MPI launcher\n"
+    "(mpirun -np N haze render SCENE, or srun), haze shares each frame's pixels\n"
+    "among the N ranks; rank 0 writes the image, bitwise the image one process\n"
+    "renders. A rank that fails fails the job, with that rank's message.\n"
+    "--threads counts per rank.\n";
 
 static const char usage_info[] =
     "usage: haze info SCENE [--json]\n"
@@ -341,7 +375,10 @@ static json_t *json_number(double v) {
 }
 
 /* Writes the statistics to a temporary name in the same folder, then renames it. */
-static int write_stats(const char *path, const char *scene_path, const hz_stats *st) {
+/* nranks > 0 (an MPI job) adds "ranks" and, when rank_seconds is given, each rank's own
+   render seconds. */
+static int write_stats(const char *path, const char *scene_path, const hz_stats *st, int nranks,
+                       const double *rank_seconds) {
     json_t *root = json_pack(
         "{s:s, s:o, s:o, s:o, s:o, s:o, s:o, s:o, s:o, s:o, s:o, s:o, s:o}",
         "scene", scene_path,
@@ -364,6 +401,14 @@ static int write_stats(const char *path, const char *scene_path, const hz_stats 
     json_object_set_new(root, "spp", json_integer(st->spp));
     json_object_set_new(root, "threads", json_integer(st->threads));
     json_object_set_new(root, "seed", json_integer((json_int_t)st->seed));
+    if (nranks > 0) {
+        json_object_set_new(root, "ranks", json_integer(nranks));
+        if (rank_seconds) {
+            json_t *each = json_array();
+            for (int r = 0; r < nranks; ++r) json_array_append_new(each, json_number(rank_seconds[r]));
+            json_object_set_new(root, "rank_render_seconds", each);
+        }
+    }
 
     size_t n = strlen(path) + 32;
     char *tmp = malloc(n);
@@ -396,11 +441,186 @@ static int write_stats(const char *path, const char *scene_path, const hz_stats 
    --------------------------------------------------------------------------------------- */
 
 typedef struct render_args {
-    const char *scene;
+    const char *scene; /* the scene, or with --frames its pattern */
     const char *stats;
     int png, quiet;
+    int frames;        /* --frames given */
+    int first, last;   /* its range, inclusive */
     hz_overrides ov;
 } render_args;
+
+/* ---------------------------------------------------------------------------------------
+   Sequences: file name patterns with one integer conversion
+   --------------------------------------------------------------------------------------- */
+
+#define MAX_FRAME 999999999
+#define MAX_PATTERN_WIDTH 16
+
+/* Integer conversions in a file name pattern: "%d", "%4d" or "%04d" ("%%" is a literal %).
+   Returns how many there are, or -1 when another conversion appears. */
+static int pattern_conversions(const char *p) {
+    int n = 0;
+    for (; *p; ++p) {
+        if (*p != '%') continue;
+        if (p[1] == '%') {
+            ++p;
+            continue;
+        }
+        const char *q = p + 1;
+        if (*q == '0') ++q;
+        int width = 0;
+        while (*q >= '0' && *q <= '9' && width <= MAX_PATTERN_WIDTH) width = width * 10 + (*q++ - '0');
+        if (*q != 'd' || width > MAX_PATTERN_WIDTH) return -1;
+        ++n;
+        p = q;
+    }
+    return n;
+}
+
+/* The pattern with its conversions written for frame and "%%" as "%" (a checked pattern);
+   caller frees. */
+static char *pattern_format(const char *p, int frame) {
+    size_t cap = strlen(p) + 1 + 16 * (MAX_PATTERN_WIDTH + 12), n = 0;
+    char *out = malloc(cap);
+    if (!out) return NULL;
+    for (; *p && n + MAX_PATTERN_WIDTH + 12 < cap; ++p) {
+        if (*p != '%') {
+            out[n++] = *p;
+            continue;
+        }
+        if (p[1] == '%') {
+            out[n++] = '%';
+            ++p;
+            continue;
+        }
+        const char *q = p + 1;
+        int zero = *q == '0', width = 0;
+        if (zero) ++q;
+        while (*q >= '0' && *q <= '9') width = width * 10 + (*q++ - '0');
+        n += (size_t)snprintf(out + n, cap - n, zero ? "%0*d" : "%*d", width, frame);
+        p = q; /* at the 'd' */
+    }
+    out[n] = '\0';
+    return out;
+}
+
+/* --frames FIRST:LAST, both from 0 to MAX_FRAME, FIRST <= LAST. */
+static int frames_option(const char *val, int *first, int *last) {
+    const char *colon = strchr(val, ':');
+    long long a = 0, b = 0;
+    int ok = 0;
+    if (colon && colon != val && (size_t)(colon - val) < 32) {
+        char abuf[32];
+        memcpy(abuf, val, (size_t)(colon - val));
+        abuf[colon - val] = '\0';
+        ok = parse_int(abuf, 0, MAX_FRAME, &a) && parse_int(colon + 1, 0, MAX_FRAME, &b) && a <= b;
+    }
+    if (!ok)
+        return errorf("--frames: expected FIRST:LAST, integers from 0 to %d with FIRST <= LAST, got \"%s\"",
+                      MAX_FRAME, val);
+    *first = (int)a;
+    *last = (int)b;
+    return EXIT_OK;
+}
+
+/* -o and --stats under --frames: one conversion, or none when the range is one frame. */
+static int check_frame_file(const render_args *a, const char *name, const char *val) {
+    int k = pattern_conversions(val);
+    if (k < 0 || k > 1)
+        return errorf("%s: expected a file name with at most one integer conversion such as %%04d, "
+                      "got \"%s\"", name, val);
+    if (k == 0 && a->first < a->last)
+        return errorf("%s: with --frames %d:%d every frame needs its own file: give a pattern such as "
+                      "out.%%04d.exr, got \"%s\"", name, a->first, a->last, val);
+    return EXIT_OK;
+}
+
+/* The output a scene file names (render.output, else "out.exr"), resolved as the loader
+   resolves it: relative to the scene's folder. NULL when the file does not read as such
+   JSON (loading it then says why). Caller frees. */
+static char *scene_output_of(const char *scene) {
+    json_error_t je;
+    json_t *root = json_load_file(scene, 0, &je);
+    if (!root) return NULL;
+    const char *rel = "out.exr";
+    json_t *render = json_object_get(root, "render");
+    json_t *out = render ? json_object_get(render, "output") : NULL;
+    char *path = NULL;
+    if (render && !json_is_object(render)) goto done;
+    if (out) {
+        if (!json_is_string(out) || !json_string_value(out)[0]) goto done;
+        rel = json_string_value(out);
+    }
+    const char *slash = strrchr(scene, '/');
+    if (rel[0] == '/' || !slash) {
+        path = strdup(rel);
+    } else {
+        size_t d = slash == scene ? 1 : (size_t)(slash - scene), r = strlen(rel);
+        path = malloc(d + r + 2);
+        if (path) {
+            memcpy(path, scene, d);
+            if (path[d - 1] != '/') path[d++] = '/';
+            memcpy(path + d, rel, r + 1);
+        }
+    }
+done:
+    json_decref(root);
+    return path;
+}
+
+/* A sequence's frames so far: their outputs, which must all differ. */
+typedef struct frame_ctx {
+    int frame;     /* this frame's number */
+    int index;     /* 1-based place in the range, for messages */
+    int count;     /* frames in the range */
+    char **outs;   /* [count] outputs of the frames done or skipped (NULL: not yet) */
+} frame_ctx;
+
+/* Fails when out is the output of an earlier frame of this run. */
+static int check_unique_output(const frame_ctx *fc, const char *out) {
+    for (int k = 0; k < fc->index - 1; ++k)
+        if (fc->outs[k] && strcmp(fc->outs[k], out) == 0)
+            return errorf("frame %d: its output %s is frame %d's too: give every frame its own "
+                          "render.output, or -o with a pattern such as out.%%04d.exr",
+                          fc->frame, out, fc->frame - (fc->index - 1 - k));
+    return EXIT_OK;
+}
+
+/* ---------------------------------------------------------------------------------------
+   Running alone or as one rank of an MPI job
+   --------------------------------------------------------------------------------------- */
+
+typedef struct job_ctx {
+    int mpi;          /* one rank of an MPI job (messages captured and agreed) */
+    int rank, nranks; /* 0 and 1 when alone */
+} job_ctx;
+
+/* Prints an agreed message: once, on rank 0. */
+static int report(const job_ctx *jc, const char *msg) {
+    if (jc->rank != 0) return EXIT_ERR;
+    int was = captured.on;
+    captured.on = 0;
+    errorf("%s", msg);
+    captured.on = was;
+    return EXIT_ERR;
+}
+
+/* The end of a step every rank takes: alone, rc as it is (its message already printed); in
+   an MPI job, every rank's rc and captured message agreed, and on failure the message of the
+   lowest failing rank printed by rank 0. Every rank gets the same result. */
+static int agree_step(const job_ctx *jc, int rc) {
+    if (!jc->mpi) return rc;
+    hz_error e;
+    memset(&e, 0, sizeof e);
+    if (rc) snprintf(e.message, sizeof e.message, "%s", captured.msg[0] ? captured.msg : "failed");
+    captured.msg[0] = '\0';
+    if (hz_mpi_agree(rc ? HZ_ERR_INVALID : HZ_OK, &e) == HZ_OK) return EXIT_OK;
+    return report(jc, e.message);
+}
+
+/* ---------------------------------------------------------------------------------------
+   Commands
+   --------------------------------------------------------------------------------------- */
 
 static int parse_render(int argc, char **argv, render_args *a, int *help) {
     memset(a, 0, sizeof *a);
@@ -446,6 +666,10 @@ static int parse_render(int argc, char **argv, render_args *a, int *help) {
             if ((rc = opt_value(argc, argv, &i, "--stats", iv, &val))) return rc;
             if (val[0] == '\0') return errorf("--stats: expected a file name, got \"\"");
             a->stats = val;
+        } else if (is_opt(arg, "--frames", &iv)) {
+            if ((rc = opt_value(argc, argv, &i, "--frames", iv, &val))) return rc;
+            if ((rc = frames_option(val, &a->first, &a->last))) return rc;
+            a->frames = 1;
         } else if (strcmp(arg, "--png") == 0) {
             a->png = 1;
         } else if (strcmp(arg, "-q") == 0 || strcmp(arg, "--quiet") == 0) {
@@ -455,12 +679,20 @@ static int parse_render(int argc, char **argv, render_args *a, int *help) {
         }
     }
     if (!a->scene) return errorf("render: missing SCENE (usage: haze render SCENE [OPTIONS])");
+    if (a->frames) {
+        int rc;
+        if (pattern_conversions(a->scene) != 1)
+            return errorf("--frames: SCENE must be a pattern with one integer conversion such as "
+                          "shot.%%04d.json, got \"%s\"", a->scene);
+        if (a->ov.output && (rc = check_frame_file(a, "-o", a->ov.output))) return rc;
+        if (a->stats && (rc = check_frame_file(a, "--stats", a->stats))) return rc;
+    }
     return EXIT_OK;
 }
 
 /* Writes the images and the statistics; on any failure removes what it wrote. */
 static int write_outputs(const render_args *a, const hz_scene *s, const hz_stats *st,
-                         const char *exr, const char *png) {
+                         const char *exr, const char *png, int nranks, const double *rank_seconds) {
     hz_error err;
     memset(&err, 0, sizeof err);
     if (hz_write_exr(s, exr, &err) != HZ_OK) return errorf("%s", err.message);
@@ -470,7 +702,7 @@ static int write_outputs(const render_args *a, const hz_scene *s, const hz_stats
         return rc;
     }
     if (a->stats) {
-        int rc = write_stats(a->stats, a->scene, st);
+        int rc = write_stats(a->stats, a->scene, st, nranks, rank_seconds);
         if (rc) {
             unlink(exr);
             if (png) unlink(png);
@@ -480,15 +712,16 @@ static int write_outputs(const render_args *a, const hz_scene *s, const hz_stats
     return EXIT_OK;
 }
 
-static int cmd_render(int argc, char **argv) {
-    render_args a;
-    int help = 0;
-    int rc = parse_render(argc, argv, &a, &help);
-    if (rc) return rc;
-    if (help) return print_stdout(usage_render);
-
+/* Renders one frame: a->scene with a->ov, to the scene's output. Alone, as before there
+   were ranks; in an MPI job, every rank loads the scene and renders its share, rank 0 checks
+   and writes the outputs, and every step's outcome is agreed, so that a failure anywhere
+   fails every rank, with no image written. fc: the sequence this frame belongs to, or NULL. */
+static int render_one(const job_ctx *jc, const render_args *a, frame_ctx *fc) {
+    int root = jc->rank == 0, rc = EXIT_OK;
     hz_scene *s = NULL;
     char *png = NULL;
+    double *rank_seconds = NULL;
+    const char *exr = NULL;
     hz_error err;
     hz_stats st;
     progress prog;
@@ -496,52 +729,160 @@ static int cmd_render(int argc, char **argv) {
     memset(&err, 0, sizeof err);
     memset(&st, 0, sizeof st);
     memset(&prog, 0, sizeof prog);
-    if (hz_scene_load(a.scene, &a.ov, &s, &err) != HZ_OK || !s) {
+    if (hz_scene_load(a->scene, &a->ov, &s, &err) != HZ_OK || !s)
         rc = errorf("%s", err.message[0] ? err.message : "cannot load the scene");
-        hz_scene_free(s);
-        return rc;
-    }
-    for (int i = 0; i < hz_scene_warning_count(s); ++i)
+    if ((rc = agree_step(jc, rc))) goto done;
+    for (int i = 0; root && i < hz_scene_warning_count(s); ++i)
         fprintf(stderr, "haze: warning: %s\n", hz_scene_warning(s, i));
 
-    const char *exr = hz_scene_output(s);
-    if (!exr || !exr[0]) {
-        rc = errorf("%s: the scene names no output file (use -o OUT.exr)", a.scene);
-        goto done;
+    /* only rank 0 writes, so only its view of the file system matters */
+    if (root) {
+        exr = hz_scene_output(s);
+        if (!exr || !exr[0])
+            rc = errorf("%s: the scene names no output file (use -o OUT.exr)", a->scene);
+        else if (a->png && !(png = png_path_for(exr)))
+            rc = errorf("out of memory");
+        else if (fc && (rc = check_unique_output(fc, exr)))
+            ;
+        else if ((rc = check_writable(exr, "image")))
+            ;
+        else if (a->stats)
+            rc = check_writable(a->stats, "statistics");
+        if (!rc && jc->mpi && !(rank_seconds = calloc((size_t)jc->nranks, sizeof *rank_seconds)))
+            rc = errorf("out of memory");
     }
-    if (a.png && !(png = png_path_for(exr))) {
-        rc = errorf("out of memory");
-        goto done;
-    }
-    if ((rc = check_writable(exr, "image"))) goto done;
-    if (a.stats && (rc = check_writable(a.stats, "statistics"))) goto done;
+    if ((rc = agree_step(jc, rc))) goto done;
 
     pthread_mutex_init(&prog.lock, NULL);
     prog.next_decile = 1;
     prog.start = now_seconds();
-    prog.mode = a.quiet ? PROGRESS_OFF : isatty(STDERR_FILENO) ? PROGRESS_BAR : PROGRESS_LINES;
-
-    hs = hz_render(s, prog.mode == PROGRESS_OFF ? NULL : on_progress, &prog, &st, &err);
+    prog.mode = a->quiet || !root ? PROGRESS_OFF : isatty(STDERR_FILENO) ? PROGRESS_BAR : PROGRESS_LINES;
+    hz_progress_fn fn = prog.mode == PROGRESS_OFF ? NULL : on_progress;
+    if (jc->mpi)
+        hs = hz_mpi_render(s, fn, &prog, &st, rank_seconds, &err); /* agreed among ranks */
+    else
+        hs = hz_render(s, fn, &prog, &st, &err);
     progress_close(&prog);
     pthread_mutex_destroy(&prog.lock);
     if (hs != HZ_OK) {
-        rc = errorf("%s", err.message[0] ? err.message : hz_status_name(hs));
+        const char *msg = err.message[0] ? err.message : hz_status_name(hs);
+        rc = jc->mpi ? report(jc, msg) : errorf("%s", msg);
         goto done;
     }
 
-    if ((rc = write_outputs(&a, s, &st, exr, png))) goto done;
+    if (root) rc = write_outputs(a, s, &st, exr, png, jc->mpi ? jc->nranks : 0, rank_seconds);
+    if ((rc = agree_step(jc, rc))) goto done;
+    if (fc && root && !(fc->outs[fc->index - 1] = strdup(exr))) rc = errorf("out of memory");
+    if ((rc = agree_step(jc, rc))) goto done;
 
-    if (!a.quiet) {
-        char r[32];
+    if (root && !a->quiet) {
+        char r[32], on[32] = "";
         format_rate(r, sizeof r, st.samples_per_second);
-        fprintf(stderr, "haze: %dx%d rendered in %.2f s (%s samples/s): %s%s%s%s%s\n",
-                hz_film_width(s), hz_film_height(s), st.render_seconds, r, exr,
-                png ? ", " : "", png ? png : "", a.stats ? ", stats " : "",
-                a.stats ? a.stats : "");
+        if (jc->nranks > 1) snprintf(on, sizeof on, " on %d ranks", jc->nranks);
+        fprintf(stderr, "haze: %dx%d rendered in %.2f s%s (%s samples/s): %s%s%s%s%s\n",
+                hz_film_width(s), hz_film_height(s), st.render_seconds, on, r, exr,
+                png ? ", " : "", png ? png : "", a->stats ? ", stats " : "",
+                a->stats ? a->stats : "");
     }
 done:
+    free(rank_seconds);
     free(png);
     hz_scene_free(s);
+    return rc;
+}
+
+/* Renders frames first..last of a sequence, skipping those whose output is already a
+   complete EXR, and stops at the first frame that fails (exit 2): a rerun then picks up
+   there. In an MPI job rank 0 decides what to skip and every rank renders the rest. */
+static int render_frames(const job_ctx *jc, const render_args *a) {
+    int root = jc->rank == 0, rc = EXIT_OK, rendered = 0, skipped = 0;
+    frame_ctx fc;
+    memset(&fc, 0, sizeof fc);
+    fc.count = a->last - a->first + 1;
+    fc.outs = calloc((size_t)fc.count, sizeof *fc.outs);
+    if (!fc.outs) rc = errorf("--frames %d:%d: out of memory", a->first, a->last);
+    rc = agree_step(jc, rc);
+    for (int f = a->first; !rc && f <= a->last; ++f) {
+        render_args fa = *a;
+        char *scene = NULL, *out = NULL, *stats = NULL, *known = NULL;
+        int skip = 0;
+        fc.frame = f;
+        fc.index = f - a->first + 1;
+        scene = pattern_format(a->scene, f);
+        if (a->ov.output) out = pattern_format(a->ov.output, f);
+        if (a->stats) stats = pattern_format(a->stats, f);
+        if (!scene || (a->ov.output && !out) || (a->stats && !stats)) rc = errorf("out of memory");
+        /* what to skip: the output as -o or the scene file names it; a frame whose scene does
+           not read is rendered, so that loading it says what is wrong */
+        if (!rc && root) {
+            known = out ? strdup(out) : scene_output_of(scene);
+            if (known && !(rc = check_unique_output(&fc, known))) {
+                hz_error e;
+                memset(&e, 0, sizeof e);
+                if (hz_exr_check(known, &e) == HZ_OK) {
+                    skip = 1;
+                    fc.outs[fc.index - 1] = known;
+                    known = NULL;
+                }
+            }
+        }
+        rc = agree_step(jc, rc);
+        if (!rc && jc->mpi) {
+            hz_error e;
+            memset(&e, 0, sizeof e);
+            hz_mpi_broadcast_int(&skip, &e);
+        }
+        if (!rc && skip) {
+            ++skipped;
+            if (root && !a->quiet)
+                fprintf(stderr, "haze: frame %d (%d of %d): %s is complete, skipped\n", f, fc.index,
+                        fc.count, fc.outs[fc.index - 1]);
+        } else if (!rc) {
+            if (root && !a->quiet)
+                fprintf(stderr, "haze: frame %d (%d of %d): %s\n", f, fc.index, fc.count, scene);
+            fa.scene = scene;
+            fa.ov.output = out;
+            fa.stats = stats;
+            rc = render_one(jc, &fa, &fc);
+            if (!rc) ++rendered;
+        }
+        free(known);
+        free(scene);
+        free(out);
+        free(stats);
+    }
+    if (!rc && root && !a->quiet)
+        fprintf(stderr, "haze: frames %d:%d: %d rendered, %d skipped as complete\n", a->first, a->last,
+                rendered, skipped);
+    for (int k = 0; fc.outs && k < fc.count; ++k) free(fc.outs[k]);
+    free(fc.outs);
+    return rc;
+}
+
+static int render_main(const job_ctx *jc, int argc, char **argv) {
+    render_args a;
+    int help = 0;
+    int rc = agree_step(jc, parse_render(argc, argv, &a, &help));
+    if (rc) return rc;
+    if (help) return jc->rank == 0 ? print_stdout(usage_render) : EXIT_OK;
+    return a.frames ? render_frames(jc, &a) : render_one(jc, &a, NULL);
+}
+
+static int cmd_render(int argc, char **argv) {
+    job_ctx jc = {0, 0, 1};
+    int launched = hz_mpi_launched();
+    if (!launched || (!hz_mpi_built() && launched == 1)) return render_main(&jc, argc, argv);
+    if (!hz_mpi_built())
+        return errorf("render: started as one of %d MPI processes, but this haze was built without MPI "
+                      "(configure with -DHAZE_MPI=ON), so each would render the whole frame", launched);
+    hz_error err;
+    memset(&err, 0, sizeof err);
+    if (hz_mpi_init(NULL, NULL, &jc.rank, &jc.nranks, &err) != HZ_OK) return errorf("%s", err.message);
+    jc.mpi = 1;
+    captured.on = 1;
+    int rc = render_main(&jc, argc, argv);
+    captured.on = 0;
+    hz_mpi_finalize();
     return rc;
 }
 

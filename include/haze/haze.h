@@ -97,6 +97,53 @@ int hz_film_width(const hz_scene *s);
 int hz_film_height(const hz_scene *s);
 void hz_film_pixel(const hz_scene *s, int x, int y, double mean[4], double var_of_mean[4]);
 
+/* ---------------------------------------------------------------- frames in parts */
+/* Renders part `part` of `nparts` (0 <= part < nparts) of the frame: the pixels (x, y) with
+   (x + y) mod nparts == part, each with all its samples; the film is zero elsewhere.
+   Adding the films of all parts with hz_film_add gives bitwise the film of hz_render.
+   progress and stats count this part's samples only. */
+hz_status hz_render_part(hz_scene *s, int part, int nparts, hz_progress_fn progress, void *user,
+                         hz_stats *stats, hz_error *err);
+/* Adds src's film to dst's (sums and sums of squares); both need the same size, channels and
+   spp. */
+hz_status hz_film_add(hz_scene *dst, const hz_scene *src, hz_error *err);
+/* HZ_OK when path is a complete EXR: it opens, and every pixel of its R, G, B and A channels
+   decodes (a truncated or damaged file does not); otherwise why not, in err. */
+hz_status hz_exr_check(const char *path, hz_error *err);
+
+/* ---------------------------------------------------------------- many processes (MPI) */
+/* Calls marked collective must be made by every rank, in the same order. Built without MPI
+   (CMake -DHAZE_MPI=OFF, the default), hz_mpi_built() is 0 and hz_mpi_init fails with
+   HZ_ERR_UNSUPPORTED. */
+int hz_mpi_built(void);
+/* How many processes an MPI launcher (mpirun, mpiexec, srun) started, as announced in the
+   environment; 0 when the process was not started by one. Needs no MPI. */
+int hz_mpi_launched(void);
+/* Starts MPI with threads funneled through the caller (unless the caller started it
+   already); gives this process's rank and the number of ranks. argc and argv: main's, which
+   MPI may strip of its own arguments, or NULL. */
+hz_status hz_mpi_init(int *argc, char ***argv, int *rank, int *nranks, hz_error *err);
+/* Ends MPI if hz_mpi_init started it; a no-op when hz_mpi_init did not succeed. */
+void hz_mpi_finalize(void);
+/* Collective: each rank gives its own status (and, when failing, its message in err).
+   Returns HZ_OK on every rank when every rank gave HZ_OK; else, on every rank, the status
+   and message of the lowest failing rank, the message prefixed "rank N: " unless all ranks
+   failed. */
+hz_status hz_mpi_agree(hz_status st, hz_error *err);
+/* Collective: sets *v on every rank to rank 0's value. */
+hz_status hz_mpi_broadcast_int(int *v, hz_error *err);
+/* Collective: renders this rank's share of the loaded frame (the pixels of hz_render_part
+   with part = rank) and sums the films onto rank 0, whose film is then bitwise the film of
+   hz_render. Every rank must have loaded the same scene (checked: size, channels, spp and
+   seed). stats: on rank 0 the counters summed over ranks, render_seconds the slowest rank's
+   render plus the reduction, threads summed; elsewhere the rank's own. rank_seconds: NULL
+   or nranks values, filled on rank 0 with each rank's own render seconds (-1 if unknown).
+   progress (rank 0 only) counts rank 0's share, scaled to the frame. A failure on any rank
+   is agreed as by hz_mpi_agree. With threads 0 (all cores), a rank uses the cores it is
+   bound to, or its share of the host's cores when several ranks share an unbound host. */
+hz_status hz_mpi_render(hz_scene *s, hz_progress_fn progress, void *user, hz_stats *stats,
+                        double *rank_seconds, hz_error *err);
+
 #ifdef __cplusplus
 }
 #endif
