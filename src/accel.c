@@ -17,9 +17,16 @@ void walk_begin(walker *w, const aggregate *a, const ray3 *r, float tmin, float 
     w->kind = a->accel;
     w->agg = a;
     w->cls = cls;
+    w->time = r->time;
     switch (a->accel) {
     case ACCEL_OCTREE:
-        oct_walk_begin(&w->u.oct, &a->oct, r, tmin, tmax, cls, w->include_empty);
+        if (a->frame) {
+            xform f = motion_frame_at(a->frame, r->time);
+            ray3 rf = {xf_point(&f, r->o), xf_vector(&f, r->d), r->time};
+            oct_walk_begin(&w->u.oct, &a->oct, &rf, tmin, tmax, cls, w->include_empty);
+        } else {
+            oct_walk_begin(&w->u.oct, &a->oct, r, tmin, tmax, cls, w->include_empty);
+        }
         break;
     case ACCEL_GRID:
         grid_walk_begin(&w->u.grid, &a->grid, r, tmin, tmax, cls, w->include_empty);
@@ -37,6 +44,7 @@ void walk_begin(walker *w, const aggregate *a, const ray3 *r, float tmin, float 
 }
 
 int walk_next(walker *w, seg *s) {
+    s->time = w->time;
     switch (w->kind) {
     case ACCEL_OCTREE: return oct_walk_next(&w->u.oct, &w->agg->oct, s);
     case ACCEL_GRID: return grid_walk_next(&w->u.grid, &w->agg->grid, s);
@@ -59,12 +67,17 @@ hz_status accel_build_all(hz_scene *s, int threads, hz_error *err) {
         hz_errorf(err, HZ_ERR_NOMEM, "%s: out of memory allocating aggregates", s->path);
         return HZ_ERR_NOMEM;
     }
+    motion_prepare(&s->cam.xf);
+    for (int v = 0; v < s->nvolumes; ++v) vol_set_shutter(&s->volumes[v], s->cam.shutter[0], s->cam.shutter[1]);
     for (int i = 0; i < s->naggregates; ++i) {
         aggregate *a = &s->aggregates[i];
         a->index = i;
         a->name = s->aggregate_names[i];
         a->accel = s->render.accel;
         a->bounds = box_empty();
+        a->frame = NULL;
+        if (a->accel == ACCEL_OCTREE && s->aggregate_octree && s->aggregate_octree[i].space == SPACE_CAMERA)
+            a->frame = &s->cam.xf;
         int n = 0;
         for (int v = 0; v < s->nvolumes; ++v) n += s->volumes[v].aggregate == i;
         a->volumes = malloc(sizeof *a->volumes * (size_t)(n ? n : 1));

@@ -13,6 +13,7 @@ typedef struct seg {
     float maj, min;        /* majorant and minorant of summed extinction (1/unit) */
     const uint32_t *vols;  /* volumes that can be non-zero here (scene volume indices) */
     uint32_t nvols;
+    float time;            /* the ray's time, where the volumes are (vol_extinction) */
 } seg;
 
 #include "octree.h"
@@ -25,6 +26,8 @@ struct aggregate {
     uint32_t *volumes;         /* scene volume indices of the members (owned) */
     box3 bounds;               /* world, union of member bounds over the shutter */
     int accel;                 /* ACCEL_* */
+    const motion *frame;       /* octree space: NULL = world; camera space: the camera's
+                                  motion, whose rigid part (motion_frame_at) the tree follows */
     float global_max[RAY_CLASSES]; /* accel none: sum of member maxima per class */
     oct_tree oct;              /* accel octree */
     grid_accel grid;           /* accel grid */
@@ -36,6 +39,7 @@ typedef struct walker {
     const aggregate *agg;
     int cls;                   /* ray class */
     int include_empty;         /* yield maj = 0 pieces too (tests of tiling) */
+    float time;                /* the ray's, copied into every segment */
     union {
         oct_walk oct;
         grid_walk grid;
@@ -43,12 +47,15 @@ typedef struct walker {
     } u;
 } walker;
 
-/* Starts a walk of r over [tmin, tmax]. */
+/* Starts a walk of the world ray r over [tmin, tmax]. A camera-space octree is walked with
+   r mapped into the camera's frame at r->time; the map is rigid, so the segments' t are r's
+   own parameter and trackers evaluate ray_at(r, t) in the world as for any walk. */
 void walk_begin(walker *w, const aggregate *a, const ray3 *r, float tmin, float tmax, int cls);
 /* Next segment in increasing t; returns 0 when the walk is over. */
 int walk_next(walker *w, seg *s);
 
-/* Builds every aggregate of the scene with its accel (threads: 0 = all cores). */
+/* Builds every aggregate of the scene with its accel (threads: 0 = all cores). Prepares the
+   camera's motion first and narrows moving volumes' bounds to the shutter (vol_set_shutter). */
 hz_status accel_build_all(hz_scene *s, int threads, hz_error *err);
 void accel_free(aggregate *a);
 

@@ -1,11 +1,17 @@
-/* camera: primary rays of perspective and orthographic cameras. */
+/* camera: primary rays of perspective and orthographic cameras, static or moving. */
 #include "camera.h"
 
 ray3 cam_ray(const camera *c, int width, int height, float fx, float fy, float time) {
     float aspect = (float)width / (float)height;
     float sx = 2.0f * fx / (float)width - 1.0f;  /* -1 left .. 1 right */
     float sy = 1.0f - 2.0f * fy / (float)height; /* -1 bottom .. 1 top */
+    /* a moving camera: its transform at the ray's time (T, R and U interpolated apart) */
+    xform moved;
     const xform *x = &c->xf.s[0].x;
+    if (c->xf.n > 1) {
+        moved = motion_at(&c->xf, time);
+        x = &moved;
+    }
     ray3 r;
     r.time = time;
     if (c->type == CAM_ORTHOGRAPHIC) {

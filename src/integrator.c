@@ -10,6 +10,7 @@
 #include "sampling.h"
 #include "surface.h"
 #include "vlight.h"
+#include "volume.h"
 
 /* ---------------------------------------------------------------- the aggregate stack */
 
@@ -137,15 +138,15 @@ static vec3 direct_light(const hz_scene *s, const vertex *x, const agg_stack *st
 }
 
 /* Emitted radiance Le of volume v at world point p (its source term is σa·Le). */
-static vec3 vol_emission(const volume *v, vec3 p) {
+static vec3 vol_emission(const volume *v, vec3 p, float time) {
     switch (v->emit.type) {
     case EMIT_COLOR: return v->emit_radiance;
     case EMIT_BLACKBODY: {
-        float kelvin = nvdb_grid_sample(v->emit_grid, xf_point(&v->to_local, p));
+        float kelvin = nvdb_grid_sample(v->emit_grid, vol_to_local(v, p, time));
         return v3_scale(nvdb_blackbody(kelvin), v->emit.scale);
     }
     case EMIT_GRID: {
-        float e = nvdb_grid_sample(v->emit_grid, xf_point(&v->to_local, p));
+        float e = nvdb_grid_sample(v->emit_grid, vol_to_local(v, p, time));
         return v3_scale(v->emit.color, e * v->emit.scale);
     }
     default: return v3s(0);
@@ -173,7 +174,7 @@ static vec3 emission_ray(const hz_scene *s, const agg_stack *stk, vec3 o, vec3 d
         if (agg && trk_free_flight(s, agg, &r, lh ? t_light : t_surf, RAY_INDIRECT, g, &c->trk, &t_vol, &vi)) {
             const volume *v = &s->volumes[vi];
             if (!v->vlight || v->matte) return v3s(0);
-            return v3_mul(v3_sub(v3s(1), v->albedo), vol_emission(v, ray_at(&r, t_vol)));
+            return v3_mul(v3_sub(v3s(1), v->albedo), vol_emission(v, ray_at(&r, t_vol), r.time));
         }
         if (lh || !hs) return v3s(0);
         const material *m = &s->materials[h.material];
@@ -290,7 +291,7 @@ static void eq_sigma(const hz_scene *s, const eq_seg *q, vec3 p, float *nm, floa
     for (int k = 0; k < q->agg->nvolumes; ++k) {
         const volume *v = &s->volumes[q->agg->volumes[k]];
         if (!(v->visibility & bit) || !box_inside(v->world_bounds, p)) continue;
-        vec3 lp = xf_point(&v->to_local, p);
+        vec3 lp = vol_to_local(v, p, 0.0f); /* static: eq_enabled excludes moving volumes */
         if (!box_inside(v->density.bounds, lp)) continue;
         ++c->density_evals;
         float e = dens_eval(&v->density, lp) * v->density_scale;
@@ -412,7 +413,7 @@ void integ_radiance(const hz_scene *s, ray3 r, rng *g, integ_counters *c, integ_
                vertex that ran volume-light NEE is the phase/BSDF technique of that MIS */
             if (v->emit.type != EMIT_NONE) {
                 float w = v->vlight && prev_vl ? smp_power_heuristic(prev_pdf, vl_dir_pdf(s, prev_p, r.d)) : 1.0f;
-                add(out, v3_mul(beta, v3_scale(v3_mul(v3_sub(v3s(1), v->albedo), vol_emission(v, p)), w)), depth);
+                add(out, v3_mul(beta, v3_scale(v3_mul(v3_sub(v3s(1), v->albedo), vol_emission(v, p, r.time)), w)), depth);
             }
             if (depth >= s->render.max_depth) break;
             beta = v3_mul(beta, v->albedo);

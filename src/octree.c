@@ -132,9 +132,52 @@ typedef struct lvl_node { box3 box; const uint32_t *cand; uint32_t ncand; } lvl_
 /* What evaluating it produced: its overlap list (in thread buffer buf) and the decision. */
 typedef struct lvl_out { size_t off; uint32_t n; uint16_t buf; uint8_t split; } lvl_out;
 
+/* ---------------------------------------------------------------- members in time */
+
+/* A moving member's occupancy is tracked over TBINS equal bins of the shutter: a heap of
+   swept boxes (node 1 the whole shutter, node j's children 2j and 2j + 1, leaf k at
+   TBINS + k), so a node finds the first and last bins a volume can touch it in by a short
+   descent. 128 bins are two span bytes each: finer bins would buy little, the spans being
+   one byte. Ranges are taken per range bin (a heap level of at most RANGE_BINS_MAX bins,
+   moving_range), each from the union of SUB_BINS sub-bins one to two levels down. On the
+   motion bench (bench/run_motion.sh) SUB_BINS = 4 built the swarm 30% faster than 16 (one
+   box per leaf) for 7% more density evaluations, and 1 cost 27% more evaluations. */
+enum { TBINS = 128, RANGE_BINS_MAX = 64, RANGE_BINS_PER_NODE = 8, SUB_BINS = 4 };
+
+/* heap levels with an inverse bound: the range bins' and their sub-bins' */
+#define INV_BINS (RANGE_BINS_MAX * SUB_BINS < TBINS ? RANGE_BINS_MAX * SUB_BINS : TBINS)
+
+/* What the build knows of one member volume in the octree's space. */
+typedef struct member {
+    box3 bounds;   /* support in build space, swept over the shutter */
+    int moving;    /* its placement in build space changes during the shutter */
+    float travel;  /* moving: how far it goes over the shutter (build-space units) */
+    box3 *bins;    /* moving: 2 · TBINS swept boxes, the heap above (slot 0 unused) */
+    xf_inv_bound *inv; /* moving: how build-space boxes map to local space over the heap's
+                          nodes down to INV_BINS bins (slots 1 .. 2 · INV_BINS − 1) */
+} member;
+
+static float bin_time(float sh0, float sh1, int k) {
+    return k >= TBINS ? sh1 : sh0 + (sh1 - sh0) * ((float)k / (float)TBINS);
+}
+
+/* First (last when `last`) leaf bin under heap node j whose box meets b, or -1. */
+static int edge_bin(const box3 *bins, box3 b, int j, int last) {
+    if (!box_overlaps(bins[j], b)) return -1;
+    if (j >= TBINS) return j - TBINS;
+    int r = edge_bin(bins, b, 2 * j + last, last);
+    return r >= 0 ? r : edge_bin(bins, b, 2 * j + 1 - last, last);
+}
+
 typedef struct build_ctx {
     const hz_scene *s;
     oct_tree *t;
+    const member *mem;        /* per scene volume (members filled) */
+    const motion *frame;      /* build space: NULL = world, else the camera's rigid frame */
+    float sh0, sh1;           /* shutter */
+    float pad;                /* camera space: node boxes grow by this for ranges (rounding
+                                 of the world-to-frame map in walks) */
+    int spans;                /* fill time spans (0: every node the whole shutter) */
     const lvl_node *in;
     lvl_out *out;
     size_t n;                 /* nodes in the level */
@@ -148,6 +191,59 @@ typedef struct build_ctx {
 
 enum { CHUNK = 32 };
 
+/* Range of a moving member over node box b during its occupied bins [k0, k1]. The shutter
+   is cut into nb range bins, more when the volume travels far compared with the node (up to
+   RANGE_BINS_MAX), so that a small node sees the density near where the volume is while it
+   is there rather than all that its preimage sweeps through in the whole shutter; but never
+   so many that more than about RANGE_BINS_PER_NODE of them cover the occupied bins (a small
+   node that a large volume crosses would otherwise cost a range query per bin of a long
+   crossing). Each range bin's local box comes from its heap node's inverse bound. The
+   minorant is kept only when the volume is there for the whole shutter. */
+static void moving_range(const volume *v, const member *mb, box3 b, int k0, int k1, float *lo, float *hi) {
+    int nb = 1, occupied = k1 - k0 + 1;
+    float d = box_diag(b);
+    while (nb < RANGE_BINS_MAX && mb->travel > (float)nb * 0.5f * d &&
+           2 * nb * occupied <= (RANGE_BINS_PER_NODE - 1) * TBINS)
+        nb *= 2;
+    int w = TBINS / nb, all = k0 == 0 && k1 == TBINS - 1;
+    float l = INFINITY, h = 0;
+    for (int j = k0 / w; j <= k1 / w; ++j) {
+        if (!box_overlaps(mb->bins[nb + j], b)) { /* not near the node during this bin */
+            all = 0;
+            continue;
+        }
+        /* the range bin's local box: the union of its SUB_BINS sub-bins' (those near the node),
+           each dilated for a SUB_BINS-th of the bin's motion, so that it follows the path of
+           the node through local space instead of a ball around its middle */
+        int sub = SUB_BINS;
+        while (nb * sub > INV_BINS) sub /= 2;
+        box3 lb = box_empty();
+        int ok = 1;
+        for (int q = 0; q < sub && ok; ++q) {
+            int hn = nb * sub + j * sub + q;
+            if (sub > 1 && !box_overlaps(mb->bins[hn], b)) {
+                all = 0; /* away from the node for a while: no minorant */
+                continue;
+            }
+            ok = mb->inv[hn].ok;
+            if (ok) lb = box_union(lb, xf_inv_bound_box(&mb->inv[hn], b));
+        }
+        float bl, bh;
+        if (ok) {
+            dens_range(&v->density, lb, &bl, &bh);
+        } else {
+            dens_range(&v->density, v->density.bounds, &bl, &bh); /* anywhere in the volume */
+            bl = 0;
+        }
+        bl *= v->density_scale;
+        bh *= v->density_scale;
+        l = bl < l ? bl : l;
+        h = bh > h ? bh : h;
+    }
+    *lo = all && l < INFINITY ? l : 0;
+    *hi = h;
+}
+
 static int eval_node(build_ctx *x, int tid, size_t i) {
     const lvl_node *nd = &x->in[i];
     const hz_scene *s = x->s;
@@ -156,15 +252,28 @@ static int eval_node(build_ctx *x, int tid, size_t i) {
     if (!ubuf_reserve(b, nd->ncand)) return 0;
     size_t off = b->n;
     double lo[RAY_CLASSES] = {0}, hi[RAY_CLASSES] = {0};
+    box3 rb = x->pad > 0 ? (box3){v3_sub(nd->box.lo, v3s(x->pad)), v3_add(nd->box.hi, v3s(x->pad))} : nd->box;
+    int kmin = TBINS, kmax = -1; /* occupied time bins, over the listed volumes */
     for (uint32_t k = 0; k < nd->ncand; ++k) {
         uint32_t vi = nd->cand[k];
         const volume *v = &s->volumes[vi];
-        if (!box_overlaps(v->world_bounds, nd->box)) continue;
+        const member *mb = &x->mem[vi];
+        if (!box_overlaps(mb->bounds, rb)) continue;
         float vl, vh;
-        vol_range_world(v, nd->box, &vl, &vh);
+        int k0 = 0, k1 = TBINS - 1;
+        if (!mb->moving) {
+            vol_range_frame(v, x->frame, rb, x->sh0, x->sh1, &vl, &vh);
+        } else {
+            k0 = edge_bin(mb->bins, rb, 1, 0);
+            k1 = edge_bin(mb->bins, rb, 1, 1);
+            if (k0 < 0 || k1 < 0) continue; /* never there during the shutter */
+            moving_range(v, mb, rb, k0, k1, &vl, &vh);
+        }
         /* a volume that is provably 0 over the node would only cost the tracker evaluations
            that read 0 (and the segment contract lists volumes that may be non-zero) */
         if (!(vh > 0)) continue;
+        kmin = k0 < kmin ? k0 : kmin;
+        kmax = k1 > kmax ? k1 : kmax;
         b->v[b->n++] = vi;
         for (int c = 0; c < RAY_CLASSES; ++c)
             if (v->visibility & (1u << c)) {
@@ -179,9 +288,14 @@ static int eval_node(build_ctx *x, int tid, size_t i) {
         t->range[c][node].max = round_up(hi[c]);
         any |= hi[c] > 0;
     }
-    /* the whole shutter until the motion work fills the spans in */
+    /* the occupied bins [kmin, kmax] cover shutter fractions [kmin, kmax + 1] / TBINS:
+       rounded outward to bytes of 255ths, so a time is rejected only when surely outside */
     t->span[node][0] = 0;
     t->span[node][1] = 255;
+    if (x->spans && kmax >= kmin) {
+        t->span[node][0] = (uint8_t)(255 * kmin / TBINS);
+        t->span[node][1] = (uint8_t)((255 * (kmax + 1) + TBINS - 1) / TBINS);
+    }
     lvl_out *o = &x->out[i];
     o->buf = (uint16_t)tid;
     o->off = off;
@@ -189,6 +303,8 @@ static int eval_node(build_ctx *x, int tid, size_t i) {
         b->n = off; /* nothing any class sees: an empty leaf */
         o->n = 0;
         o->split = 0;
+        t->span[node][0] = 0;
+        t->span[node][1] = 255;
         return 1;
     }
     o->n = (uint32_t)(b->n - off);
@@ -277,12 +393,81 @@ static void trim_nodes(oct_tree *t) {
     t->span = realign(t->span, n, sizeof *t->span);
 }
 
+/* Each member's support in build space over the shutter and, when it moves there, its
+   heap of per-bin swept boxes; the root box (their union) through *root. 0: out of memory. */
+static int prepare_members(const hz_scene *s, const aggregate *a, const motion *frame, member *mem, box3 *root) {
+    float sh0 = s->cam.shutter[0], sh1 = s->cam.shutter[1];
+    *root = box_empty();
+    for (int m = 0; m < a->nvolumes; ++m) {
+        const volume *v = &s->volumes[a->volumes[m]];
+        member *mb = &mem[a->volumes[m]];
+        mb->moving = sh1 > sh0 && (v->xf.n > 1 || (frame && frame->n > 1));
+        if (!mb->moving) {
+            mb->bounds = vol_bounds_frame(v, frame, sh0, sh1);
+        } else {
+            mb->bins = malloc(2 * TBINS * sizeof *mb->bins);
+            mb->inv = malloc(2 * INV_BINS * sizeof *mb->inv);
+            if (!mb->bins || !mb->inv) return 0;
+            mb->bins[0] = box_empty();
+            for (int k = 0; k < TBINS; ++k)
+                mb->bins[TBINS + k] = vol_bounds_frame(v, frame, bin_time(sh0, sh1, k), bin_time(sh0, sh1, k + 1));
+            for (int nb = 1; nb <= INV_BINS; nb *= 2)
+                for (int j = 0; j < nb; ++j) {
+                    int w = TBINS / nb;
+                    motion_inverse_bound(&v->xf, frame, bin_time(sh0, sh1, j * w), bin_time(sh0, sh1, (j + 1) * w),
+                                         &mb->inv[nb + j]);
+                }
+            for (int j = TBINS - 1; j >= 1; --j) mb->bins[j] = box_union(mb->bins[2 * j], mb->bins[2 * j + 1]);
+            mb->bounds = mb->bins[1];
+            /* path length of the bins' centres, plus the growth of their size */
+            float dmin = INFINITY, dmax = 0;
+            for (int k = 0; k < TBINS; ++k) {
+                box3 bk = mb->bins[TBINS + k];
+                if (k > 0) mb->travel += v3_len(v3_sub(box_center(bk), box_center(mb->bins[TBINS + k - 1])));
+                dmin = minf(dmin, box_diag(bk));
+                dmax = maxf(dmax, box_diag(bk));
+            }
+            mb->travel += dmax - dmin;
+        }
+        *root = box_union(*root, mb->bounds);
+    }
+    return 1;
+}
+
+static void free_members(const aggregate *a, member *mem) {
+    if (!mem) return;
+    for (int m = 0; m < a->nvolumes; ++m) {
+        free(mem[a->volumes[m]].bins);
+        free(mem[a->volumes[m]].inv);
+    }
+    free(mem);
+}
+
 hz_status oct_build(oct_tree *t, const hz_scene *s, const aggregate *a, const octree_params *p, int threads,
                     hz_error *err) {
     memset(t, 0, sizeof *t);
-    t->bounds = a->bounds;
     t->shutter[0] = s->cam.shutter[0];
     t->shutter[1] = s->cam.shutter[1];
+    const motion *frame = a->frame;
+    member *mem = calloc((size_t)(s->nvolumes > 0 ? s->nvolumes : 1), sizeof *mem);
+    box3 root = a->bounds;
+    if (!mem || !prepare_members(s, a, frame, mem, &root)) {
+        free_members(a, mem);
+        hz_errorf(err, HZ_ERR_NOMEM, "%s: aggregate \"%s\": octree build: out of memory", s->path ? s->path : "scene",
+                  a->name);
+        return HZ_ERR_NOMEM;
+    }
+    t->bounds = root;
+    float pad = 0;
+    if (frame) {
+        /* walks map world rays into the frame; a point of the ray may land a few ulps of its
+           world coordinates away from where the frame's planes put it */
+        float tmax = 0;
+        for (int k = 0; k < frame->n; ++k) tmax = maxf(tmax, v3_len(frame->s[k].d.t));
+        vec3 far = v3_max(v3(fabsf(root.lo.x), fabsf(root.lo.y), fabsf(root.lo.z)),
+                          v3(fabsf(root.hi.x), fabsf(root.hi.y), fabsf(root.hi.z)));
+        pad = 1e-5f * (v3_maxc(far) + tmax) + 1e-30f;
+    }
     int nthreads = threads > 0 ? threads : (int)sysconf(_SC_NPROCESSORS_ONLN);
     if (nthreads < 1) nthreads = 1;
     if (nthreads > 64) nthreads = 64;
@@ -300,7 +485,7 @@ hz_status oct_build(oct_tree *t, const hz_scene *s, const aggregate *a, const oc
     if (!in || !ubuf_reserve(&pool, 1)) goto nomem;
     pool.v[pool.n++] = 0; /* offset 0: the empty list */
     t->distinct_lists = 1;
-    in[0].box = a->bounds;
+    in[0].box = root;
     in[0].cand = a->volumes;
     in[0].ncand = (uint32_t)a->nvolumes;
 
@@ -333,6 +518,12 @@ hz_status oct_build(oct_tree *t, const hz_scene *s, const aggregate *a, const oc
         x.threshold = p->threshold;
         x.depth = depth;
         x.max_depth = max_depth;
+        x.mem = mem;
+        x.frame = frame;
+        x.sh0 = t->shutter[0];
+        x.sh1 = t->shutter[1];
+        x.pad = pad;
+        x.spans = p->time_spans;
         if (!eval_level(&x, nthreads)) goto nomem;
 
         /* serial pass in node order: child indices and list offsets come out the same for
@@ -379,7 +570,9 @@ hz_status oct_build(oct_tree *t, const hz_scene *s, const aggregate *a, const oc
     }
     t->nnodes = t->depth > 0 ? base : 1;
     t->full_spans = 1;
-    for (uint32_t i = 0; i < t->nnodes; ++i) t->full_spans &= t->span[i][0] == 0 && t->span[i][1] == 255;
+    for (uint32_t i = 0; i < t->nnodes; ++i)
+        if (i == 0 || i >= OCT_FIRST_CHILD) /* the padding's spans do not count */
+            t->full_spans &= t->span[i][0] == 0 && t->span[i][1] == 255;
     t->level_start[t->depth + 1] = base;
     for (int d = t->depth + 2; d <= OCT_MAX_DEPTH + 1; ++d) t->level_start[d] = base;
     trim_nodes(t);
@@ -398,6 +591,7 @@ nomem:
     free(pool.v);
     oct_free(t);
 done:
+    free_members(a, mem);
     free(in);
     free(next);
     free(out);

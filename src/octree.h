@@ -28,13 +28,16 @@ typedef struct oct_range { float min, max; } oct_range;
    slots 1..7 are padding), so a walk reads one class's ranges of all 8 siblings from one
    cache line and their links from half of one. */
 typedef struct oct_tree {
-    box3 bounds;                       /* root box, world */
+    box3 bounds;                       /* root box, in build space: the world, or the camera's
+                                          rigid frame (aggregate.frame) */
     uint32_t nnodes, nleaves;          /* nnodes: array length, the padding included */
     int depth;                         /* deepest level present (root: 0) */
     uint32_t level_start[OCT_MAX_DEPTH + 2]; /* first node index of each level, then nnodes */
     oct_range *range[RAY_CLASSES];     /* per class, per node */
     uint32_t *link;                    /* inner: first child; leaf: OCT_LEAF | list offset */
-    uint8_t (*span)[2];                /* occupied shutter part, 0..255 of [open, close] */
+    uint8_t (*span)[2];                /* occupied shutter part, 0..255 of [open, close]: the
+                                          times the node's summed maximum may be non-zero,
+                                          rounded outward */
     uint32_t *lists;                   /* list pool: at an offset, a count then volume indices */
     size_t nlist_words;
     uint32_t distinct_lists;           /* lists in the pool after de-duplication (empty included) */
@@ -75,8 +78,9 @@ hz_status oct_build(oct_tree *t, const struct hz_scene *s, const struct aggregat
                     const struct octree_params *p, int threads, hz_error *err);
 void oct_free(oct_tree *t);
 
-/* Starts a walk of r over [tmin, tmax] for ray class cls; include_empty also yields the
-   skipped pieces (maj = 0) so that the segments tile the ray's overlap with the root. */
+/* Starts a walk of r (in build space: accel.c maps world rays into a camera-space tree's
+   frame) over [tmin, tmax] for ray class cls; include_empty also yields the skipped pieces
+   (maj = 0) so that the segments tile the ray's overlap with the root. */
 void oct_walk_begin(oct_walk *w, const oct_tree *t, const ray3 *r, float tmin, float tmax, int cls,
                     int include_empty);
 /* Next leaf segment in increasing t; 0 when the walk is over. */

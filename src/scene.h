@@ -41,6 +41,8 @@ typedef struct octree_params {
     float threshold; /* T in the split rule; default 1.442 */
     int max_depth;   /* default 12 */
     int space;       /* SPACE_WORLD or SPACE_CAMERA */
+    int time_spans;  /* 1: nodes record when they are occupied (default); 0: every node spans
+                        the whole shutter, kept for measurement (octree.time_spans) */
 } octree_params;
 
 typedef struct render_params {

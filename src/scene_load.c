@@ -566,11 +566,12 @@ static const char *const SPACE_NAMES[] = {"world", "camera"};
 
 /* An octree object over base: each key present overrides base's. */
 static hz_status read_octree(ctx *c, const json_t *v, octree_params *p) {
-    static const char *const keys[] = {"threshold", "max_depth", "space", NULL};
+    static const char *const keys[] = {"threshold", "max_depth", "space", "time_spans", NULL};
     TRY(check_object(c, v, keys, ""));
     TRY(get_float(c, v, "threshold", OPT, p->threshold, POSITIVE, &p->threshold));
     TRY(get_int(c, v, "max_depth", p->max_depth, 0, 20, &p->max_depth));
     TRY(get_enum(c, v, "space", OPT, p->space, SPACE_NAMES, 2, "camera, world", &p->space));
+    TRY(get_bool(c, v, "time_spans", p->time_spans, &p->time_spans)); /* docs/scene-format-extensions.md */
     return HZ_OK;
 }
 
@@ -626,6 +627,7 @@ static hz_status read_render(ctx *c, const json_t *o) {
     r->octree.threshold = 1.442f;
     r->octree.max_depth = 12;
     r->octree.space = SPACE_WORLD;
+    r->octree.time_spans = 1;
     json_t *v;
     TRY(field(c, o, "octree", OPT, &v));
     if (v) IN_KEY(c, "octree", read_octree(c, v, &r->octree));
@@ -1213,34 +1215,6 @@ static hz_status read_volumes(ctx *c, const json_t *v) {
     return HZ_OK;
 }
 
-/* ---------------------------------------------------------------------------------------
-   Features not implemented yet
-   --------------------------------------------------------------------------------------- */
-
-static hz_status unsupported(ctx *c, const char *feature, const char *fmt, ...) PRINTF_LIKE(3, 4);
-
-/* "<file>: <json path>: <feature> is not supported yet" (HZ_ERR_UNSUPPORTED). */
-static hz_status unsupported(ctx *c, const char *feature, const char *fmt, ...) {
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(c->where, sizeof c->where, fmt, ap);
-    va_end(ap);
-    c->len = strlen(c->where);
-    return fail(c, HZ_ERR_UNSUPPORTED, "%s is not supported yet", feature);
-}
-
-/* Runs once the whole scene is valid. Each line rejects one feature that SCENE_FORMAT.md
-   allows but the renderer does not implement yet: delete the line when the feature lands
-   (motion blur has one line per place that can move). */
-static hz_status reject_unsupported(ctx *c) {
-    const hz_scene *s = c->s;
-    if (s->cam.xf.n > 1) return unsupported(c, "motion blur", "camera.motion");
-    for (int i = 0; i < s->nshapes; ++i) if (s->shapes[i].xf.n > 1) return unsupported(c, "motion blur", "shapes[%d].motion", i);
-    for (int i = 0; i < s->nvolumes; ++i) if (s->volumes[i].xf.n > 1) return unsupported(c, "motion blur", "volumes[%d].motion", i);
-    if (s->render.octree.space == SPACE_CAMERA) return unsupported(c, "a camera-space octree", "render.octree.space");
-    for (int i = 0; i < s->naggregates; ++i) if (s->aggregate_octree[i].space == SPACE_CAMERA) return unsupported(c, "a camera-space octree", "aggregates.%s.octree.space", s->aggregate_names[i]);
-    return HZ_OK;
-}
 
 /* ---------------------------------------------------------------------------------------
    The scene
@@ -1274,7 +1248,7 @@ static hz_status read_scene(ctx *c, const json_t *root) {
     if (v) IN_KEY(c, "shapes", read_shapes(c, v));
     TRY(field(c, root, "volumes", OPT, &v));
     if (v) IN_KEY(c, "volumes", read_volumes(c, v));
-    return reject_unsupported(c);
+    return HZ_OK;
 }
 
 /* s->path and s->dir: the file as given and its folder ("." when it has none). */

@@ -1,5 +1,7 @@
 /* surface: one Embree scene for spheres, quads and Assimp-loaded meshes; hit records with
-   outward normals, visibility by ray masks, and self-intersection offsets. */
+   outward normals, visibility by ray masks, and self-intersection offsets. Shapes with
+   motion are instances of their shape-space geometry with quaternion-decomposed motion
+   (translation, rotation by slerp, and the stretch U interpolated apart, as xform.h does). */
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -30,8 +32,11 @@ typedef struct sshape {
                                  vector marks a vertex without one */
     float flip;               /* mesh: -1 when the shape transform mirrors, else 1 */
     float err;                /* sphere, ellipsoid, quad: the hit's error bound */
-    box3 bounds;
+    box3 bounds;              /* world (moving: swept over the shutter) */
     RTCGeometry geom;
+    int moving;               /* the fields above are in shape space, the geometry lives in
+                                 `child`, and instances carry it through the shutter */
+    RTCScene child;           /* moving: the scene of geom alone */
 } sshape;
 
 struct surf_scene {
@@ -40,6 +45,10 @@ struct surf_scene {
     int n;
     sshape *sh;
     box3 bounds;
+    float sh0, sh1;   /* shutter: a ray's time maps to Embree's [0, 1] over it */
+    int nids;         /* geometry IDs in scn: shape i is ID i, extra instances follow */
+    int *owner;       /* per ID: its shape */
+    RTCGeometry *top; /* per ID: the geometry attached under it (an instance when moving) */
     char emsg[256];   /* last Embree error message (build time only) */
 };
 
@@ -367,6 +376,92 @@ done:
     return st;
 }
 
+/* ---- motion blur ------------------------------------------------------------------------ */
+
+/* Whether the shape's transform changes while the shutter is open. */
+static int moves_in_shutter(const motion *m, float sh0, float sh1) {
+    return m->n > 1 && sh1 > sh0 && sh1 > m->s[0].time && sh0 < m->s[m->n - 1].time;
+}
+
+static void to_embree(const xf_trs *d, struct RTCQuaternionDecomposition *q) {
+    rtcInitQuaternionDecomposition(q);
+    q->scale_x = d->u[0], q->skew_xy = d->u[1], q->skew_xz = d->u[2];
+    q->scale_y = d->u[3], q->skew_yz = d->u[4], q->scale_z = d->u[5];
+    q->quaternion_r = d->q[0], q->quaternion_i = d->q[1], q->quaternion_j = d->q[2], q->quaternion_k = d->q[3];
+    q->translation_x = d->t.x, q->translation_y = d->t.y, q->translation_z = d->t.z;
+}
+
+/* A new geometry ID for an extra instance of shape i. */
+static int new_id(surf_scene *ss, int i) {
+    int *o = realloc(ss->owner, (size_t)(ss->nids + 1) * sizeof *o);
+    if (o) ss->owner = o;
+    RTCGeometry *t = realloc(ss->top, (size_t)(ss->nids + 1) * sizeof *t);
+    if (t) ss->top = t;
+    if (!o || !t) return -1;
+    ss->owner[ss->nids] = i;
+    ss->top[ss->nids] = NULL;
+    return ss->nids++;
+}
+
+/* Puts the shape-space geometry of shape i in a scene of its own and attaches instances
+   that move it through the shutter. Embree takes time steps evenly spaced over [0, 1] (the
+   shutter): when the sample times inside the shutter are evenly spaced too, one instance
+   has a step at each; otherwise each piece between sample times is an instance of two steps
+   limited to its time range. A step's decomposition is the motion's at that time, so the
+   pieces of a slerp stay on its arc. */
+static hz_status attach_moving(surf_scene *ss, sshape *sh, const motion *m, int i, const char *what, hz_error *err) {
+    sh->moving = 1;
+    box3 local = sh->bounds;
+    sh->bounds = motion_sweep(m, NULL, local, ss->sh0, ss->sh1);
+    sh->err = ERR_EPS * (maxabs(sh->bounds.lo) + maxabs(sh->bounds.hi));
+    sh->child = rtcNewScene(ss->dev);
+    if (!sh->child) return embree_fail(ss, what, err);
+    rtcSetSceneFlags(sh->child, RTC_SCENE_FLAG_ROBUST);
+    rtcSetSceneBuildQuality(sh->child, RTC_BUILD_QUALITY_HIGH);
+    rtcAttachGeometry(sh->child, sh->geom);
+    rtcCommitScene(sh->child);
+    float bp[HZ_MAX_MOTION + 2], len = ss->sh1 - ss->sh0;
+    int nb = 0;
+    bp[nb++] = ss->sh0;
+    for (int k = 0; k < m->n; ++k)
+        if (m->s[k].time > ss->sh0 && m->s[k].time < ss->sh1) bp[nb++] = m->s[k].time;
+    bp[nb++] = ss->sh1;
+    int even = 1;
+    for (int k = 0; k < nb; ++k) even &= fabsf(bp[k] - (ss->sh0 + len * (float)k / (float)(nb - 1))) <= 1e-6f * len;
+    int ninst = even ? 1 : nb - 1;
+    for (int j = 0; j < ninst; ++j) {
+        int id = j == 0 ? i : new_id(ss, i);
+        if (id < 0) {
+            hz_errorf(err, HZ_ERR_NOMEM, "%s: out of memory for motion instances", what);
+            return HZ_ERR_NOMEM;
+        }
+        RTCGeometry g = rtcNewGeometry(ss->dev, RTC_GEOMETRY_TYPE_INSTANCE);
+        if (!g) return embree_fail(ss, what, err);
+        ss->top[id] = g;
+        rtcSetGeometryInstancedScene(g, sh->child);
+        int k0 = even ? 0 : j, nsteps = even ? nb : 2;
+        rtcSetGeometryTimeStepCount(g, (unsigned)nsteps);
+        float prev[4] = {0};
+        for (int k = 0; k < nsteps; ++k) {
+            xf_trs d = motion_trs_at(m, bp[k0 + k]);
+            /* consecutive steps on the same side: Embree's slerp then takes the shorter arc */
+            if (k > 0 && d.q[0] * prev[0] + d.q[1] * prev[1] + d.q[2] * prev[2] + d.q[3] * prev[3] < 0)
+                for (int c = 0; c < 4; ++c) d.q[c] = -d.q[c];
+            memcpy(prev, d.q, sizeof prev);
+            struct RTCQuaternionDecomposition q;
+            to_embree(&d, &q);
+            rtcSetGeometryTransformQuaternion(g, (unsigned)k, &q);
+        }
+        if (!even) rtcSetGeometryTimeRange(g, (bp[j] - ss->sh0) / len, (bp[j + 1] - ss->sh0) / len);
+        rtcSetGeometryMask(g, sh->vis);
+        rtcCommitGeometry(g);
+        rtcAttachGeometryByID(ss->scn, g, (unsigned)id);
+        hz_status st = embree_check(ss, what, err);
+        if (st != HZ_OK) return st;
+    }
+    return HZ_OK;
+}
+
 /* ---- the scene ------------------------------------------------------------------------ */
 
 hz_status surf_build(surf_scene **out, const hz_scene *s, hz_error *err) {
@@ -389,6 +484,17 @@ hz_status surf_build(surf_scene **out, const hz_scene *s, hz_error *err) {
         goto fail;
     }
     ss->n = s->nshapes;
+    ss->sh0 = s->cam.shutter[0];
+    ss->sh1 = s->cam.shutter[1];
+    ss->nids = s->nshapes;
+    ss->owner = malloc((size_t)s->nshapes * sizeof *ss->owner);
+    ss->top = calloc((size_t)s->nshapes, sizeof *ss->top);
+    if (!ss->owner || !ss->top) {
+        hz_errorf(err, HZ_ERR_NOMEM, "out of memory for %d shapes", s->nshapes);
+        st = HZ_ERR_NOMEM;
+        goto fail;
+    }
+    for (int i = 0; i < s->nshapes; ++i) ss->owner[i] = i;
     ss->dev = rtcNewDevice(NULL);
     if (!ss->dev) {
         hz_errorf(err, HZ_ERR_INTERNAL, "embree: cannot create a device (error %d)", (int)rtcGetDeviceError(NULL));
@@ -422,12 +528,22 @@ hz_status surf_build(surf_scene **out, const hz_scene *s, hz_error *err) {
         sh->material = sp->material;
         sh->vis = sp->visibility;
         sh->flip = 1;
-        xform x = sp->xf.n > 0 ? sp->xf.s[0].x : xf_identity(), inv;
-        if (!xf_is_finite(x) || !xf_inverse(x, &inv)) {
-            hz_errorf(err, HZ_ERR_INVALID, "shapes[%d]: transform is singular or not finite", i);
+        motion m = sp->xf;
+        motion_prepare(&m);
+        int moving = moves_in_shutter(&m, ss->sh0, ss->sh1);
+        /* a shape that does not move while the shutter is open is built where it is then;
+           a moving one is built in shape space and instanced */
+        xform x = moving ? xf_identity() : motion_at(&m, ss->sh0), inv;
+        int bad = !xf_is_finite(x) || !xf_inverse(x, &inv);
+        for (int k = 0; moving && k < m.n; ++k) bad |= !xf_is_finite(m.s[k].x) || !xf_inverse(m.s[k].x, &inv);
+        for (int k = 1; moving && k < m.n; ++k) bad |= (m.s[k].d.u[5] < 0) != (m.s[k - 1].d.u[5] < 0);
+        if (bad) {
+            hz_errorf(err, HZ_ERR_INVALID, "shapes[%d]: transform is singular or not finite%s", i,
+                      moving ? " (or its motion samples differ in handedness, so it turns singular between them)" : "");
             st = HZ_ERR_INVALID;
             goto fail;
         }
+        if (moving) inv = xf_identity();
         switch (sp->type) {
         case SHAPE_SPHERE: st = build_sphere(ss, sh, sp, i, &x, &inv, err); break;
         case SHAPE_QUAD: st = build_quad(ss, sh, sp, i, &x, &inv, err); break;
@@ -439,7 +555,12 @@ hz_status surf_build(surf_scene **out, const hz_scene *s, hz_error *err) {
         if (st != HZ_OK) goto fail;
         rtcSetGeometryMask(sh->geom, sh->vis);
         rtcCommitGeometry(sh->geom);
-        rtcAttachGeometryByID(ss->scn, sh->geom, (unsigned)i);
+        if (moving) {
+            if ((st = attach_moving(ss, sh, &m, i, what, err)) != HZ_OK) goto fail;
+        } else {
+            rtcAttachGeometryByID(ss->scn, sh->geom, (unsigned)i);
+            ss->top[i] = sh->geom;
+        }
         if ((st = embree_check(ss, what, err)) != HZ_OK) goto fail;
         ss->bounds = box_union(ss->bounds, sh->bounds);
     }
@@ -456,12 +577,18 @@ fail:
 
 void surf_free(surf_scene *ss) {
     if (!ss) return;
-    for (int i = 0; i < ss->n; ++i) {
+    /* instances first (they hold the child scenes), then children and geometries */
+    for (int id = 0; ss->top && id < ss->nids; ++id)
+        if (ss->top[id] && ss->top[id] != ss->sh[ss->owner[id]].geom) rtcReleaseGeometry(ss->top[id]);
+    for (int i = 0; ss->sh && i < ss->n; ++i) {
+        if (ss->sh[i].child) rtcReleaseScene(ss->sh[i].child);
         if (ss->sh[i].geom) rtcReleaseGeometry(ss->sh[i].geom);
         free(ss->sh[i].vn);
     }
     if (ss->scn) rtcReleaseScene(ss->scn);
     if (ss->dev) rtcReleaseDevice(ss->dev);
+    free(ss->owner);
+    free(ss->top);
     free(ss->sh);
     free(ss);
 }
@@ -471,13 +598,92 @@ int surf_count(const surf_scene *ss) { return ss ? ss->n : 0; }
 
 /* ---- queries ---------------------------------------------------------------------------- */
 
+/* Embree's time for shutter time t: [0, 1] over the shutter. */
+static float embree_time(const surf_scene *ss, float t) {
+    float len = ss->sh1 - ss->sh0;
+    if (!(len > 0)) return 0.0f;
+    float u = (t - ss->sh0) / len;
+    return u > 0 ? (u < 1 ? u : 1.0f) : 0.0f;
+}
+
+/* A hit on a moving shape: its shape-space data carried to the world by the instance's
+   transform at the ray's time, as Embree interpolated it (rtcGetGeometryTransform), so the
+   point and normals are those of the surface Embree hit. Normals go by the inverse
+   transpose, which also keeps a mirrored mesh's outside (A⁻ᵀ(e1 × e2) = (Ae1 × Ae2)/det A). */
+static void fill_moving(const surf_scene *ss, unsigned id, const sshape *sh, const ray3 *r,
+                        const struct RTCRayHit *rh, surf_hit *h) {
+    xform M, inv;
+    rtcGetGeometryTransform(ss->top[id], rh->ray.time, RTC_FORMAT_FLOAT3X4_ROW_MAJOR, M.m);
+    if (!xf_inverse(M, &inv)) inv = xf_identity();
+    vec3 ng;
+    switch (sh->kind) {
+    case KIND_SPHERE: {
+        vec3 n = v3_norm(v3_sub(xf_point(&inv, ray_at(r, h->t)), sh->c));
+        if (v3_is_zero(n)) n = v3_norm(xf_vector(&inv, v3_scale(r->d, -1)));
+        h->p = xf_point(&M, v3_madd(sh->c, n, sh->r));
+        ng = v3_norm(xf_normal(&inv, n));
+        h->ns = ng;
+        break;
+    }
+    case KIND_QUAD:
+        h->p = xf_point(&M, v3_add(sh->q0, v3_add(v3_scale(sh->qu, rh->hit.u), v3_scale(sh->qv, rh->hit.v))));
+        ng = v3_norm(xf_normal(&inv, sh->qn));
+        h->ns = ng;
+        break;
+    default: {
+        unsigned prim = rh->hit.primID;
+        const unsigned *ix = sh->idx + 3 * (size_t)prim;
+        vec3 v[3];
+        for (int k = 0; k < 3; ++k) {
+            const float *a = sh->v + 3 * (size_t)ix[k];
+            v[k] = xf_point(&M, v3(a[0], a[1], a[2]));
+        }
+        float u = rh->hit.u, w2 = rh->hit.v, w = 1 - u - w2;
+        h->prim = (int)prim;
+        h->p = v3_add(v3_scale(v[0], w), v3_add(v3_scale(v[1], u), v3_scale(v[2], w2)));
+        h->err = ERR_EPS * fmaxf(maxabs(v[0]), fmaxf(maxabs(v[1]), maxabs(v[2])));
+        const float *a = sh->v + 3 * (size_t)ix[0], *b = sh->v + 3 * (size_t)ix[1], *c = sh->v + 3 * (size_t)ix[2];
+        vec3 l0 = v3(a[0], a[1], a[2]), l1 = v3(b[0], b[1], b[2]), l2 = v3(c[0], c[1], c[2]);
+        ng = v3_norm(xf_normal(&inv, v3_cross(v3_sub(l1, l0), v3_sub(l2, l0))));
+        if (v3_is_zero(ng)) ng = v3_norm(xf_normal(&inv, v3(rh->hit.Ng_x, rh->hit.Ng_y, rh->hit.Ng_z)));
+        h->ns = ng;
+        if (sh->vn) {
+            vec3 n[3];
+            int ok = 1;
+            for (int k = 0; k < 3; ++k) {
+                const float *q = sh->vn + 3 * (size_t)ix[k];
+                n[k] = v3(q[0], q[1], q[2]);
+                ok &= !v3_is_zero(n[k]);
+                n[k] = v3_norm(xf_normal(&inv, n[k]));
+            }
+            if (ok) {
+                vec3 ns = v3_norm(v3_add(v3_scale(n[0], w), v3_add(v3_scale(n[1], u), v3_scale(n[2], w2))));
+                if (!v3_is_zero(ns)) {
+                    if (v3_dot(ns, ng) < 0) ng = v3_scale(ng, -1);
+                    h->ns = ns;
+                }
+            }
+        }
+        break;
+    }
+    }
+    h->ng = ng;
+    h->front = v3_dot(r->d, ng) < 0;
+}
+
 static void fill_hit(const surf_scene *ss, const ray3 *r, const struct RTCRayHit *rh, surf_hit *h) {
-    const sshape *sh = &ss->sh[rh->hit.geomID];
+    /* a moving shape's hit comes through its instance: the instance's ID names the shape */
+    unsigned id = rh->hit.instID[0] != RTC_INVALID_GEOMETRY_ID ? rh->hit.instID[0] : rh->hit.geomID;
+    const sshape *sh = &ss->sh[ss->owner[id]];
     h->t = rh->ray.tfar;
-    h->shape = (int)rh->hit.geomID;
+    h->shape = ss->owner[id];
     h->material = sh->material;
     h->prim = 0;
     h->err = sh->err;
+    if (sh->moving) {
+        fill_moving(ss, id, sh, r, rh, h);
+        return;
+    }
     vec3 ng;
     switch (sh->kind) {
     case KIND_SPHERE: {
@@ -535,12 +741,13 @@ static void fill_hit(const surf_scene *ss, const ray3 *r, const struct RTCRayHit
     h->front = v3_dot(r->d, ng) < 0;
 }
 
-static void make_ray(struct RTCRay *ray, const ray3 *r, float tmin, float tmax, unsigned vis_mask) {
+static void make_ray(const surf_scene *ss, struct RTCRay *ray, const ray3 *r, float tmin, float tmax,
+                     unsigned vis_mask) {
     ray->org_x = r->o.x; ray->org_y = r->o.y; ray->org_z = r->o.z;
     ray->dir_x = r->d.x; ray->dir_y = r->d.y; ray->dir_z = r->d.z;
     ray->tnear = fmaxf(tmin, 0.0f);
     ray->tfar = tmax;
-    ray->time = 0; /* static shapes; motion blur will map shutter time here */
+    ray->time = embree_time(ss, r->time); /* static geometry ignores it */
     ray->mask = vis_mask;
     ray->id = 0;
     ray->flags = 0;
@@ -552,7 +759,7 @@ int surf_intersect(const surf_scene *ss, const ray3 *r, float tmin, float tmax, 
     struct RTCIntersectContext ctx;
     rtcInitIntersectContext(&ctx);
     struct RTCRayHit rh;
-    make_ray(&rh.ray, r, tmin, tmax, vis_mask);
+    make_ray(ss, &rh.ray, r, tmin, tmax, vis_mask);
     rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
     rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
     rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
@@ -567,7 +774,7 @@ int surf_occluded(const surf_scene *ss, const ray3 *r, float tmin, float tmax, u
     struct RTCIntersectContext ctx;
     rtcInitIntersectContext(&ctx);
     struct RTCRay ray;
-    make_ray(&ray, r, tmin, tmax, vis_mask);
+    make_ray(ss, &ray, r, tmin, tmax, vis_mask);
     rtcOccluded1(ss->scn, &ctx, &ray);
     return ray.tfar == -INFINITY;
 }

@@ -25,8 +25,14 @@ typedef struct surf_hit {
                        units (grows with the coordinates' magnitude); surf_spawn uses it */
 } surf_hit;
 
-/* Builds one Embree scene for s->shapes (static: each shape uses its first transform sample
-   xf.s[0], shape-to-world; xf.n == 0 means identity). Outward normals by type:
+/* Builds one Embree scene for s->shapes. A shape whose transform does not change while the
+   shutter (s->cam.shutter) is open is built in place, with its transform at shutter open
+   (the one sample xf.s[0] of a static shape; xf.n == 0 means identity). A moving shape is
+   built in shape space and instanced with Embree motion blur: quaternion-decomposed steps
+   (T, slerped R, U: xform.h) at the sample times inside the shutter; a ray's time maps to
+   Embree's [0, 1] over the shutter, and hits report the point and normals at that time.
+   Motion samples that differ in handedness are HZ_ERR_INVALID (the transform would turn
+   singular between them). Outward normals by type:
    - sphere: (p - centre)/radius. A sphere under a similarity transform (rotation, uniform
      scale, translation, mirror) stays an analytic Embree sphere with the transformed centre
      and radius · scale; under any other affine transform it becomes an exact ellipsoid (an
@@ -50,7 +56,7 @@ typedef struct surf_hit {
 hz_status surf_build(surf_scene **out, const hz_scene *s, hz_error *err);
 void surf_free(surf_scene *ss);
 
-/* Bounds of every shape, world space (empty box when there are none). */
+/* Bounds of every shape, world space, swept over the shutter (empty box when there are none). */
 box3 surf_bounds(const surf_scene *ss);
 int surf_count(const surf_scene *ss); /* shapes in the scene, 0 for NULL */
 

@@ -7,7 +7,7 @@ float trk_extinction(const hz_scene *s, const seg *sg, vec3 p, int cls, int ligh
     unsigned bit = 1u << cls;
     for (uint32_t i = 0; i < sg->nvols; ++i) {
         const volume *v = &s->volumes[sg->vols[i]];
-        if ((v->visibility & bit) && vol_linked(v, light)) sum += vol_extinction(v, p, &c->density_evals);
+        if ((v->visibility & bit) && vol_linked(v, light)) sum += vol_extinction(v, p, sg->time, &c->density_evals);
     }
     return sum;
 }
@@ -47,7 +47,7 @@ int trk_free_flight(const hz_scene *s, const aggregate *a, const ray3 *r, float 
             for (uint32_t i = 0; i < sg.nvols; ++i) {
                 const volume *v = &s->volumes[sg.vols[i]];
                 if (!(v->visibility & bit)) continue;
-                cum += vol_extinction(v, p, &c->density_evals);
+                cum += vol_extinction(v, p, r->time, &c->density_evals);
                 if (cum > target) {
                     ++c->real_collisions;
                     *t_hit = t;
@@ -130,7 +130,7 @@ void trk_alpha_ratio(const hz_scene *s, const aggregate *a, const ray3 *r, float
             for (uint32_t i = 0; i < sg.nvols; ++i) {
                 const volume *v = &s->volumes[sg.vols[i]];
                 if (!(v->visibility & bit)) continue;
-                float e = vol_extinction(v, p, &c->density_evals);
+                float e = vol_extinction(v, p, r->time, &c->density_evals);
                 sigma += e;
                 if (v->matte) sigma_m += e;
             }

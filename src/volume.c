@@ -1,8 +1,15 @@
-/* volume: placement of density fields in the world and their conservative world ranges. */
+/* volume: placement of density fields in the world (static or moving) and their
+   conservative ranges and bounds, in the world or in a moving frame. */
 #include "volume.h"
 
 void vol_range_world(const volume *v, box3 wb, float *lo, float *hi) {
     if (!box_overlaps(v->world_bounds, wb)) { *lo = *hi = 0; return; }
+    if (v->xf.n > 1) {
+        float t0, t1;
+        motion_range(&v->xf, &t0, &t1);
+        vol_range_frame(v, NULL, wb, t0, t1, lo, hi);
+        return;
+    }
     /* the local AABB of the world box contains its preimage, so both ends stay conservative */
     box3 lb = xf_box(&v->to_local, wb);
     float dlo, dhi;
@@ -11,17 +18,59 @@ void vol_range_world(const volume *v, box3 wb, float *lo, float *hi) {
     *hi = dhi * v->density_scale;
 }
 
+void vol_range_frame(const volume *v, const motion *frame, box3 b, float t0, float t1, float *lo, float *hi) {
+    if (!frame && v->xf.n <= 1) {
+        vol_range_world(v, b, lo, hi);
+        return;
+    }
+    box3 lb;
+    float dlo, dhi;
+    if (motion_sweep_inverse(&v->xf, frame, b, t0, t1, &lb)) {
+        dens_range(&v->density, lb, &dlo, &dhi);
+    } else {
+        /* no bound on where b lies in local space: anywhere */
+        dens_range(&v->density, v->density.bounds, &dlo, &dhi);
+        dlo = 0;
+    }
+    *lo = dlo * v->density_scale;
+    *hi = dhi * v->density_scale;
+}
+
+box3 vol_bounds_frame(const volume *v, const motion *frame, float t0, float t1) {
+    if (!frame && v->xf.n <= 1) return v->world_bounds;
+    return motion_sweep(&v->xf, frame, v->density.bounds, t0, t1);
+}
+
 hz_status vol_prepare(volume *v, hz_error *err) {
     hz_status st = dens_prepare(&v->density, err);
     if (st != HZ_OK) return st;
+    motion_prepare(&v->xf);
     v->to_world = v->xf.n > 0 ? v->xf.s[0].x : xf_identity();
     if (!xf_inverse(v->to_world, &v->to_local)) {
         hz_errorf(err, HZ_ERR_INVALID, "volume \"%s\": transform is singular", v->name);
         return HZ_ERR_INVALID;
     }
-    v->world_bounds = xf_box(&v->to_world, v->density.bounds);
+    for (int i = 1; i < v->xf.n; ++i)
+        if ((v->xf.s[i].d.u[5] < 0) != (v->xf.s[i - 1].d.u[5] < 0)) {
+            hz_errorf(err, HZ_ERR_INVALID,
+                      "volume \"%s\": motion samples %d and %d differ in handedness (one mirrors), so the "
+                      "interpolated transform turns singular between them",
+                      v->name, i - 1, i);
+            return HZ_ERR_INVALID;
+        }
+    if (v->xf.n > 1) {
+        float t0, t1;
+        motion_range(&v->xf, &t0, &t1);
+        v->world_bounds = motion_sweep(&v->xf, NULL, v->density.bounds, t0, t1);
+    } else {
+        v->world_bounds = xf_box(&v->to_world, v->density.bounds);
+    }
     float lo, hi;
     dens_range(&v->density, v->density.bounds, &lo, &hi);
     v->max_extinction = hi * v->density_scale;
     return HZ_OK;
+}
+
+void vol_set_shutter(volume *v, float t0, float t1) {
+    if (v->xf.n > 1) v->world_bounds = motion_sweep(&v->xf, NULL, v->density.bounds, t0, t1);
 }

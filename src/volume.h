@@ -1,20 +1,39 @@
-/* volume: a density field placed in the world with its material; extinction queries. */
+/* volume: a density field placed in the world with its material; extinction queries, at a
+   time: a volume with motion samples moves over the shutter. */
 #ifndef HZ_VOLUME_H
 #define HZ_VOLUME_H
 
 #include "scene.h"
 
 /* Extinction (1/unit) of volume v at world point p and time; counts one density evaluation
-   when the point is inside the volume's bounds (the bounds test itself is free). */
-static inline float vol_extinction(const volume *v, vec3 p, uint64_t *density_evals);
-/* Conservative [lo, hi] of v's extinction over a world box, for the whole shutter. */
+   when the point is inside the volume's bounds (the bounds test itself is free). A static
+   volume (xf.n == 1) uses its precomputed to_local, so it costs what it did before motion;
+   a moving one interpolates its transform at time (motion_to_local). */
+static inline float vol_extinction(const volume *v, vec3 p, float time, uint64_t *density_evals);
+/* Conservative [lo, hi] of v's extinction over a world box, at any time (a moving volume:
+   swept over its whole motion). */
 void vol_range_world(const volume *v, box3 wb, float *lo, float *hi);
-/* Fills to_world/to_local, world_bounds, max_extinction after loading. */
+/* Conservative [lo, hi] of v's extinction at the points of box b of a moving rigid frame
+   (motion_frame_at; NULL: the world) at any time in [t0, t1]. A static volume in the world
+   frame gives exactly vol_range_world. */
+void vol_range_frame(const volume *v, const motion *frame, box3 b, float t0, float t1, float *lo, float *hi);
+/* Bounds of v's support in a frame (NULL: the world) over [t0, t1], swept. */
+box3 vol_bounds_frame(const volume *v, const motion *frame, float t0, float t1);
+/* Fills to_world/to_local, world_bounds, max_extinction after loading; prepares the motion
+   (world_bounds: swept over the samples' whole time range). */
 hz_status vol_prepare(volume *v, hz_error *err);
+/* Narrows a moving volume's world_bounds to the sweep over the shutter [t0, t1]: from then
+   on vol_extinction is 0 at times outside it, where no ray lives. Static volumes: no-op. */
+void vol_set_shutter(volume *v, float t0, float t1);
 
-static inline float vol_extinction(const volume *v, vec3 p, uint64_t *density_evals) {
+/* World point p in v's local space at the given time. */
+static inline vec3 vol_to_local(const volume *v, vec3 p, float time) {
+    return v->xf.n > 1 ? motion_to_local(&v->xf, time, p) : xf_point(&v->to_local, p);
+}
+
+static inline float vol_extinction(const volume *v, vec3 p, float time, uint64_t *density_evals) {
     if (!box_inside(v->world_bounds, p)) return 0.0f;
-    vec3 q = xf_point(&v->to_local, p);
+    vec3 q = vol_to_local(v, p, time);
     if (!box_inside(v->density.bounds, q)) return 0.0f;
     ++*density_evals;
     return dens_eval(&v->density, q) * v->density_scale;

@@ -128,7 +128,7 @@ static float true_extinction(const hz_scene *s, vec3 p, int cls) {
     uint64_t n = 0;
     float sum = 0;
     for (int i = 0; i < s->nvolumes; ++i)
-        if (s->volumes[i].visibility & (1u << cls)) sum += vol_extinction(&s->volumes[i], p, &n);
+        if (s->volumes[i].visibility & (1u << cls)) sum += vol_extinction(&s->volumes[i], p, 0.0f, &n);
     return sum;
 }
 

@@ -30,7 +30,7 @@ static void test_bounds(const hz_scene *s) {
             const uint32_t *l = grid_cell_list(g, cell, &nl);
             for (int v = 0; v < s->nvolumes; ++v) {
                 uint64_t cnt = 0;
-                if ((s->volumes[v].visibility & (1u << c)) && vol_extinction(&s->volumes[v], p, &cnt) > 0 &&
+                if ((s->volumes[v].visibility & (1u << c)) && vol_extinction(&s->volumes[v], p, 0.0f, &cnt) > 0 &&
                     !in_list(l, nl, (uint32_t)v))
                     ++bad_list;
             }

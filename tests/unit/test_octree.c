@@ -37,7 +37,7 @@ static void test_bounds(const hz_scene *s) {
             const uint32_t *l = oct_leaf_list(t, leaf, &nl);
             for (int v = 0; v < s->nvolumes; ++v) {
                 uint64_t cnt = 0;
-                if (vol_extinction(&s->volumes[v], p, &cnt) > 0 && (s->volumes[v].visibility & (1u << c)) &&
+                if (vol_extinction(&s->volumes[v], p, 0.0f, &cnt) > 0 && (s->volumes[v].visibility & (1u << c)) &&
                     !in_list(l, nl, (uint32_t)v))
                     ++bad_list;
             }

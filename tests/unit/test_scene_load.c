@@ -337,14 +337,6 @@ static void test_errors(void) {
     scene_free_contents(&s);
 }
 
-static void test_unsupported(void) {
-    expect_error("space", HEAD "\"render\": {\"octree\": {\"space\": \"camera\"}}}", HZ_ERR_UNSUPPORTED,
-                 "render.octree.space: a camera-space octree");
-    expect_error("camera_motion",
-                 "{\"format\": \"haze-1\", \"camera\": {\"motion\": [{\"time\": 0, \"transform\": []},"
-                 " {\"time\": 1, \"transform\": [{\"translate\": [1,0,0]}]}]}}",
-                 HZ_ERR_UNSUPPORTED, "camera.motion: motion blur is not supported yet");
-}
 
 static void test_overrides(void) {
     hz_scene s;
@@ -378,7 +370,6 @@ int main(void) {
     test_supported();
     test_dense_file();
     test_errors();
-    test_unsupported();
     test_overrides();
     return tl_finish("test_scene_load");
 }
