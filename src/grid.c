@@ -7,6 +7,7 @@
 #include <string.h>
 #include <unistd.h>
 #include "accel.h"
+#include "listpool.h"
 #include "volume.h"
 
 static inline float comp(vec3 v, int k) { return k == 0 ? v.x : (k == 1 ? v.y : v.z); }
@@ -43,70 +44,6 @@ static float round_up(double x) {
 static float round_down(double x) {
     float f = (float)x;
     return (double)f > x ? nextafterf(f, -INFINITY) : f;
-}
-
-/* ---------------------------------------------------------------- list pool */
-
-typedef struct pool { uint32_t *v; size_t n, cap; } pool;
-typedef struct intern_tab { uint32_t *slot; size_t cap, used; } intern_tab; /* slot: offset + 1 */
-
-static int pool_reserve(pool *p, size_t extra) {
-    if (p->n + extra <= p->cap) return 1;
-    size_t cap = p->cap ? p->cap : 256;
-    while (cap < p->n + extra) cap *= 2;
-    uint32_t *v = realloc(p->v, cap * sizeof *v);
-    if (!v) return 0;
-    p->v = v;
-    p->cap = cap;
-    return 1;
-}
-
-static uint64_t list_hash(const uint32_t *v, uint32_t n) {
-    uint64_t h = 1469598103934665603ULL ^ n;
-    for (uint32_t i = 0; i < n; ++i) {
-        h ^= v[i];
-        h *= 1099511628211ULL;
-    }
-    return h ^ (h >> 29);
-}
-
-static int tab_grow(intern_tab *tab, const pool *p) {
-    size_t cap = tab->cap ? tab->cap * 2 : 1024;
-    uint32_t *slot = calloc(cap, sizeof *slot);
-    if (!slot) return 0;
-    for (size_t i = 0; i < tab->cap; ++i) {
-        uint32_t s = tab->slot[i];
-        if (!s) continue;
-        const uint32_t *l = p->v + (s - 1);
-        size_t h = (size_t)list_hash(l + 1, l[0]) & (cap - 1);
-        while (slot[h]) h = (h + 1) & (cap - 1);
-        slot[h] = s;
-    }
-    free(tab->slot);
-    tab->slot = slot;
-    tab->cap = cap;
-    return 1;
-}
-
-/* Pool offset of the list v[0..n), appended when new; UINT32_MAX when out of memory. */
-static uint32_t intern_list(intern_tab *tab, pool *p, const uint32_t *v, uint32_t n, uint32_t *distinct) {
-    if (n == 0) return 0;
-    if ((tab->used + 1) * 2 > tab->cap && !tab_grow(tab, p)) return UINT32_MAX;
-    size_t h = (size_t)list_hash(v, n) & (tab->cap - 1);
-    while (tab->slot[h]) {
-        const uint32_t *l = p->v + (tab->slot[h] - 1);
-        if (l[0] == n && memcmp(l + 1, v, n * sizeof *v) == 0) return tab->slot[h] - 1;
-        h = (h + 1) & (tab->cap - 1);
-    }
-    if (p->n + n + 1 >= UINT32_MAX || !pool_reserve(p, (size_t)n + 1)) return UINT32_MAX;
-    uint32_t off = (uint32_t)p->n;
-    p->v[p->n++] = n;
-    memcpy(p->v + p->n, v, n * sizeof *v);
-    p->n += n;
-    tab->slot[h] = off + 1;
-    ++tab->used;
-    ++*distinct;
-    return off;
 }
 
 /* ---------------------------------------------------------------- build */
@@ -174,7 +111,7 @@ hz_status grid_build(grid_accel *g, const hz_scene *s, const aggregate *a, int r
     if (nthreads > 64) nthreads = 64;
 
     hz_status st = HZ_OK;
-    pool pl = {0};
+    ubuf pl = {0};
     intern_tab tab = {0};
     size_t *start = calloc(nc + 1, sizeof *start);
     uint32_t *count = calloc(nc, sizeof *count), *cand = NULL;
@@ -226,11 +163,11 @@ hz_status grid_build(grid_accel *g, const hz_scene *s, const aggregate *a, int r
     for (int k = 1; k <= started; ++k) pthread_join(th[k], NULL);
 
     /* serial interning in cell order: offsets do not depend on the thread count */
-    if (!pool_reserve(&pl, 1)) goto nomem;
+    if (!ubuf_reserve(&pl, 1)) goto nomem;
     pl.v[pl.n++] = 0; /* offset 0: the empty list */
     g->distinct_lists = 1;
     for (size_t c = 0; c < nc; ++c) {
-        uint32_t off = intern_list(&tab, &pl, cand + start[c], count[c], &g->distinct_lists);
+        uint32_t off = lp_intern(&tab, &pl, cand + start[c], count[c], UINT32_MAX, &g->distinct_lists);
         if (off == UINT32_MAX) goto nomem;
         g->link[c] = off;
     }

@@ -7,6 +7,7 @@
 #include <string.h>
 #include <unistd.h>
 #include "accel.h"
+#include "listpool.h"
 #include "volume.h"
 
 /* ---------------------------------------------------------------- shared geometry */
@@ -53,76 +54,6 @@ double oct_split_measure(const oct_tree *t, uint32_t node, box3 box) {
     double span = ((double)t->span[node][1] - (double)t->span[node][0]) / 255.0;
     if (span < 0) span = 0;
     return w * (double)box_diag(box) * span;
-}
-
-/* ---------------------------------------------------------------- growable buffers */
-
-typedef struct ubuf { uint32_t *v; size_t n, cap; } ubuf;
-
-static int ubuf_reserve(ubuf *b, size_t extra) {
-    if (b->n + extra <= b->cap) return 1;
-    size_t cap = b->cap ? b->cap : 256;
-    while (cap < b->n + extra) cap *= 2;
-    uint32_t *v = realloc(b->v, cap * sizeof *v);
-    if (!v) return 0;
-    b->v = v;
-    b->cap = cap;
-    return 1;
-}
-
-/* ---------------------------------------------------------------- list pool */
-
-/* Open-addressing table from list content to pool offset: leaves of one region often see the
-   same handful of volumes, so identical lists are stored once. */
-typedef struct intern_tab { uint32_t *slot; size_t cap, used; } intern_tab; /* slot: offset + 1 */
-
-static uint64_t list_hash(const uint32_t *v, uint32_t n) {
-    uint64_t h = 1469598103934665603ULL ^ n;
-    for (uint32_t i = 0; i < n; ++i) {
-        h ^= v[i];
-        h *= 1099511628211ULL;
-    }
-    return h ^ (h >> 29);
-}
-
-static int tab_grow(intern_tab *tab, const ubuf *pool) {
-    size_t cap = tab->cap ? tab->cap * 2 : 1024;
-    uint32_t *slot = calloc(cap, sizeof *slot);
-    if (!slot) return 0;
-    for (size_t i = 0; i < tab->cap; ++i) {
-        uint32_t s = tab->slot[i];
-        if (!s) continue;
-        const uint32_t *l = pool->v + (s - 1);
-        size_t h = (size_t)list_hash(l + 1, l[0]) & (cap - 1);
-        while (slot[h]) h = (h + 1) & (cap - 1);
-        slot[h] = s;
-    }
-    free(tab->slot);
-    tab->slot = slot;
-    tab->cap = cap;
-    return 1;
-}
-
-/* Pool offset of the list v[0..n), appending it when new; UINT32_MAX when out of memory or
-   past what a 31-bit link can address. */
-static uint32_t intern_list(intern_tab *tab, ubuf *pool, const uint32_t *v, uint32_t n, uint32_t *distinct) {
-    if (n == 0) return 0; /* the pool starts with the empty list */
-    if ((tab->used + 1) * 2 > tab->cap && !tab_grow(tab, pool)) return UINT32_MAX;
-    size_t h = (size_t)list_hash(v, n) & (tab->cap - 1);
-    while (tab->slot[h]) {
-        const uint32_t *l = pool->v + (tab->slot[h] - 1);
-        if (l[0] == n && memcmp(l + 1, v, n * sizeof *v) == 0) return tab->slot[h] - 1;
-        h = (h + 1) & (tab->cap - 1);
-    }
-    if (pool->n + n + 1 >= OCT_LEAF || !ubuf_reserve(pool, (size_t)n + 1)) return UINT32_MAX;
-    uint32_t off = (uint32_t)pool->n;
-    pool->v[pool->n++] = n;
-    memcpy(pool->v + pool->n, v, n * sizeof *v);
-    pool->n += n;
-    tab->slot[h] = off + 1;
-    ++tab->used;
-    ++*distinct;
-    return off;
 }
 
 /* ---------------------------------------------------------------- level build */
@@ -554,7 +485,7 @@ hz_status oct_build(oct_tree *t, const hz_scene *s, const aggregate *a, const oc
                 }
                 ++k;
             } else {
-                uint32_t off = intern_list(&tab, &pool, list, o->n, &t->distinct_lists);
+                uint32_t off = lp_intern(&tab, &pool, list, o->n, OCT_LEAF, &t->distinct_lists);
                 if (off == UINT32_MAX) goto nomem;
                 t->link[base + i] = OCT_LEAF | off;
                 ++t->nleaves;
