@@ -171,12 +171,7 @@ hz_status grid_build(grid_accel *g, const hz_scene *s, const aggregate *a, int r
         if (off == UINT32_MAX) goto nomem;
         g->link[c] = off;
     }
-    {
-        uint32_t *v = realloc(pl.v, pl.n * sizeof *v);
-        g->lists = v ? v : pl.v;
-        g->nlist_words = pl.n;
-        pl.v = NULL;
-    }
+    g->lists = ubuf_take(&pl, &g->nlist_words);
     g->built = 1;
     goto done;
 

@@ -14,6 +14,15 @@ int ubuf_reserve(ubuf *b, size_t extra) {
     return 1;
 }
 
+uint32_t *ubuf_take(ubuf *b, size_t *n) {
+    uint32_t *v = b->n ? realloc(b->v, b->n * sizeof *v) : NULL;
+    if (!v) v = b->v; /* a failed shrink keeps the larger block */
+    *n = b->n;
+    b->v = NULL;
+    b->n = b->cap = 0;
+    return v;
+}
+
 static uint64_t list_hash(const uint32_t *v, uint32_t n) {
     uint64_t h = 1469598103934665603ULL ^ n;
     for (uint32_t i = 0; i < n; ++i) {

@@ -11,6 +11,9 @@ typedef struct ubuf { uint32_t *v; size_t n, cap; } ubuf;
 /* Room for `extra` more values; 0 when out of memory. */
 int ubuf_reserve(ubuf *b, size_t extra);
 
+/* Hands the buffer's values over, shrunk to fit (the buffer is left empty). */
+uint32_t *ubuf_take(ubuf *b, size_t *n);
+
 /* Open-addressing table from list content to pool offset: cells of one region often see the
    same handful of volumes, so identical lists are stored once. */
 typedef struct intern_tab { uint32_t *slot; size_t cap, used; } intern_tab; /* slot: offset + 1 */

@@ -507,12 +507,7 @@ hz_status oct_build(oct_tree *t, const hz_scene *s, const aggregate *a, const oc
     t->level_start[t->depth + 1] = base;
     for (int d = t->depth + 2; d <= OCT_MAX_DEPTH + 1; ++d) t->level_start[d] = base;
     trim_nodes(t);
-    {
-        uint32_t *v = realloc(pool.v, pool.n * sizeof *v);
-        t->lists = v ? v : pool.v;
-        t->nlist_words = pool.n;
-        pool.v = NULL;
-    }
+    t->lists = ubuf_take(&pool, &t->nlist_words);
     t->built = 1;
     goto done;
 

@@ -598,6 +598,26 @@ int surf_count(const surf_scene *ss) { return ss ? ss->n : 0; }
 
 /* ---- queries ---------------------------------------------------------------------------- */
 
+/* The shading normal of triangle ix at barycentrics (u, v), interpolated from the file's
+   vertex normals (carried by the inverse transpose inv when the shape moves, else as
+   stored); the file's normals define its outside, so ng is turned to their side. Leaves ng
+   and ns alone when the mesh has no normals or one is zero. */
+static void shade_normals(const sshape *sh, const unsigned *ix, float u, float v, const xform *inv, vec3 *ng,
+                          vec3 *ns) {
+    if (!sh->vn) return;
+    vec3 n[3];
+    for (int k = 0; k < 3; ++k) {
+        const float *q = sh->vn + 3 * (size_t)ix[k];
+        n[k] = v3(q[0], q[1], q[2]);
+        if (v3_is_zero(n[k])) return;
+        if (inv) n[k] = v3_norm(xf_normal(inv, n[k]));
+    }
+    vec3 s = v3_norm(v3_add(v3_scale(n[0], 1 - u - v), v3_add(v3_scale(n[1], u), v3_scale(n[2], v))));
+    if (v3_is_zero(s)) return;
+    if (v3_dot(s, *ng) < 0) *ng = v3_scale(*ng, -1);
+    *ns = s;
+}
+
 /* Embree's time for shutter time t: [0, 1] over the shutter. */
 static float embree_time(const surf_scene *ss, float t) {
     float len = ss->sh1 - ss->sh0;
@@ -647,23 +667,7 @@ static void fill_moving(const surf_scene *ss, unsigned id, const sshape *sh, con
         ng = v3_norm(xf_normal(&inv, v3_cross(v3_sub(l1, l0), v3_sub(l2, l0))));
         if (v3_is_zero(ng)) ng = v3_norm(xf_normal(&inv, v3(rh->hit.Ng_x, rh->hit.Ng_y, rh->hit.Ng_z)));
         h->ns = ng;
-        if (sh->vn) {
-            vec3 n[3];
-            int ok = 1;
-            for (int k = 0; k < 3; ++k) {
-                const float *q = sh->vn + 3 * (size_t)ix[k];
-                n[k] = v3(q[0], q[1], q[2]);
-                ok &= !v3_is_zero(n[k]);
-                n[k] = v3_norm(xf_normal(&inv, n[k]));
-            }
-            if (ok) {
-                vec3 ns = v3_norm(v3_add(v3_scale(n[0], w), v3_add(v3_scale(n[1], u), v3_scale(n[2], w2))));
-                if (!v3_is_zero(ns)) {
-                    if (v3_dot(ns, ng) < 0) ng = v3_scale(ng, -1);
-                    h->ns = ns;
-                }
-            }
-        }
+        shade_normals(sh, ix, u, w2, &inv, &ng, &h->ns);
         break;
     }
     }
@@ -722,18 +726,7 @@ static void fill_hit(const surf_scene *ss, const ray3 *r, const struct RTCRayHit
         ng = v3_scale(v3_norm(v3_cross(v3_sub(v1, v0), v3_sub(v2, v0))), sh->flip);
         if (v3_is_zero(ng)) ng = v3_scale(v3_norm(v3(rh->hit.Ng_x, rh->hit.Ng_y, rh->hit.Ng_z)), sh->flip);
         h->ns = ng;
-        if (sh->vn) {
-            const float *na = sh->vn + 3 * (size_t)ix[0], *nb = sh->vn + 3 * (size_t)ix[1], *nc = sh->vn + 3 * (size_t)ix[2];
-            vec3 n0 = v3(na[0], na[1], na[2]), n1 = v3(nb[0], nb[1], nb[2]), n2 = v3(nc[0], nc[1], nc[2]);
-            if (!v3_is_zero(n0) && !v3_is_zero(n1) && !v3_is_zero(n2)) {
-                vec3 ns = v3_norm(v3_add(v3_scale(n0, w), v3_add(v3_scale(n1, u), v3_scale(n2, v))));
-                if (!v3_is_zero(ns)) {
-                    /* the file's normals define its outside: turn ng to their side */
-                    if (v3_dot(ns, ng) < 0) ng = v3_scale(ng, -1);
-                    h->ns = ns;
-                }
-            }
-        }
+        shade_normals(sh, ix, u, v, NULL, &ng, &h->ns);
         break;
     }
     }
