@@ -89,6 +89,17 @@ static float enter_scene(const hz_scene *s, ray3 *r) {
 
 /* ---------------------------------------------------------------- shadow rays */
 
+/* Transmittance by render.transmittance: residual ratio tracking, or unbiased ray marching
+   (its per-segment rule inside; docs/rendering.md). A ray-marched estimate may be negative:
+   callers test for exactly 0 (or NaN), never for T > 0, since dropping the negative
+   estimates would bias the rest. */
+static float transmittance(const hz_scene *s, const aggregate *a, const ray3 *r, float tmax, int cls, int light,
+                           rng *g, trk_counters *c) {
+    if (s->render.transmittance == TRANS_MARCH) return trk_transmittance_march(s, a, r, tmax, cls, light, NULL, g, c);
+    return trk_transmittance(s, a, r, tmax, cls, light, g, c);
+}
+static inline int no_light(float T) { return T == 0 || isnan(T); }
+
 /* Transmittance from o along wi over dist toward light `target` (-1: none), walking the
    aggregates the stack gives, through index-matched interfaces. Other surfaces block: light
    reaches the inside of a dielectric through path continuation, as in pbrt-v4, since a
@@ -107,8 +118,8 @@ static float shadow(const hz_scene *s, const agg_stack *stk, vec3 o, vec3 wi, fl
     const aggregate *a;
     float T = 1.0f;
     while (astk_leg(s, &w, VIS_SHADOW, &h, &hs, &a)) {
-        if (a) T *= trk_transmittance(s, a, &w.r, hs ? h.t : w.left, RAY_SHADOW, target, g, &c->trk);
-        if (!hs || !(T > 0)) return T;
+        if (a) T *= transmittance(s, a, &w.r, hs ? h.t : w.left, RAY_SHADOW, target, g, &c->trk);
+        if (!hs || no_light(T)) return T;
         if (astk_next(s, &w, &h) != ASTK_CROSSED) return 0.0f;
         if (!(w.left > 0)) return T;
     }
@@ -150,15 +161,17 @@ typedef struct vertex {
    nothing, and so do the lights virtual-density-segment sampling covers when vds_skip is set
    (a volume vertex: vds_direct estimated their light along the ray). Returns the scattering-
    weighted, MIS-weighted estimate, without the throughput. */
-static vec3 direct_light(const hz_scene *s, const vertex *x, const agg_stack *st, float time, rng *g,
+static vec3 direct_light(const hz_scene *s, const vertex *x, const agg_stack *st, float time, sampler *sp,
                          integ_counters *c, int *chosen, int vds_skip) {
-    int li = lsel_light(s, rng_f(g));
+    rng *g = &sp->g;
+    int li = lsel_light(s, spl_1d(sp, SPL_LIGHT_CHOICE));
     *chosen = li;
     if (li < 0 || (x->v && !vol_linked(x->v, li)) || (vds_skip && vds_covers(&s->lights[li]))) return v3s(0);
     const light *l = &s->lights[li];
-    float u1 = rng_f(g), u2 = rng_f(g);
+    float ul[2];
+    spl_2d(sp, SPL_LIGHT, ul);
     light_sample ls;
-    if (!light_sample_at(l, x->p, u1, u2, &ls) || !(ls.pdf > 0)) return v3s(0);
+    if (!light_sample_at(l, x->p, ul[0], ul[1], &ls) || !(ls.pdf > 0)) return v3s(0);
     vec3 f;
     float spdf;
     vec3 o = x->p;
@@ -174,7 +187,7 @@ static vec3 direct_light(const hz_scene *s, const vertex *x, const agg_stack *st
     }
     if (s->render.light_sampling == LIGHTS_PHASE && !ls.delta) return v3s(0); /* phase sampling alone finds it */
     float T = shadow(s, st, o, ls.wi, ls.dist, li, time, g, c);
-    if (T == 0) return v3s(0);
+    if (no_light(T)) return v3s(0);
     float w = mis_light_nee(s, &ls, l, spdf);
     return v3_scale(v3_mul(ls.li, f), T * w / (ls.pdf * l->select));
 }
@@ -391,10 +404,10 @@ static vec3 eq_direct(const hz_scene *s, const eq_seg *q, const agg_stack *st, f
     float w = eq_weight_point(pe, nm, all, t);
     if (!(w > 0)) return v3s(0);
     ray3 r = {q->o, q->d, time};
-    float T0 = trk_transmittance(s, q->agg, &r, t, q->cls, -1, g, &c->trk);
-    if (!(T0 > 0)) return v3s(0);
+    float T0 = transmittance(s, q->agg, &r, t, q->cls, -1, g, &c->trk);
+    if (no_light(T0)) return v3s(0);
     float Tl = shadow(s, st, p, ls.wi, ls.dist, li, time, g, c);
-    if (!(Tl > 0)) return v3s(0);
+    if (no_light(Tl)) return v3s(0);
     return v3_scale(v3_mul(scat, ls.li), T0 * Tl * w / (pe * ls.pdf * l->select));
 }
 
@@ -412,10 +425,10 @@ static vec3 vds_direct(const hz_scene *s, const aggregate *agg, const agg_stack 
                        int cls, rng *g, integ_counters *c) {
     vds_pick pk;
     if (!vds_pick_point(s, agg, r, tmax, cls, g, &c->trk, &pk)) return v3s(0);
-    float T0 = trk_transmittance(s, agg, r, pk.t, cls, -1, g, &c->trk);
-    if (!(T0 > 0)) return v3s(0);
+    float T0 = transmittance(s, agg, r, pk.t, cls, -1, g, &c->trk);
+    if (no_light(T0)) return v3s(0);
     float Tl = shadow(s, st, pk.p, pk.wi, pk.dist, pk.light, r->time, g, c);
-    if (!(Tl > 0)) return v3s(0);
+    if (no_light(Tl)) return v3s(0);
     return v3_scale(pk.weight, T0 * Tl);
 }
 
@@ -425,6 +438,7 @@ static vec3 vds_direct(const hz_scene *s, const aggregate *agg, const agg_stack 
    and the last vertex's sampling record, which the emitter its continuation reaches needs
    for its MIS weight. */
 typedef struct path {
+    sampler *sp;       /* the camera sample's dimensions, and its stream sp->g (sampler.h) */
     ray3 r;            /* the ray being traced (world) */
     vec3 beta;         /* throughput */
     int cls;           /* its ray class (RAY_CAMERA, then RAY_INDIRECT) */
@@ -454,10 +468,10 @@ static void add(integ_result *out, vec3 x, int depth) {
 
 /* Russian roulette on the throughput's largest channel, from the third bounce: 0 ends the
    path. */
-static int roulette(path *P, rng *g) {
+static int roulette(path *P) {
     if (P->depth < 3) return 1;
     float q = fminf(0.95f, v3_maxc(P->beta));
-    if (rng_f(g) >= q) return 0;
+    if (spl_1d(P->sp, SPL_RR) >= q) return 0;
     P->beta = v3_scale(P->beta, 1.0f / q);
     return 1;
 }
@@ -517,9 +531,9 @@ static void hit_volume_emission(const hz_scene *s, const path *P, const volume *
 /* Light NEE at a volume vertex x on the segment eqs (t_vol along it); with VDS on, the
    lights it covers are left to vds_direct. Its share against equiangular sampling is w_d. */
 static vec3 nee_volume(const hz_scene *s, const path *P, const vertex *x, const eq_seg *eqs, float t_vol, int vds,
-                       rng *g, integ_counters *c) {
+                       integ_counters *c) {
     int li;
-    vec3 dl = direct_light(s, x, &P->st, P->r.time, g, c, &li, vds);
+    vec3 dl = direct_light(s, x, &P->st, P->r.time, P->sp, c, &li, vds);
     vec3 ct;
     if (eqs->on && li >= 0 && !v3_is_zero(dl) && eq_target(&s->lights[li], &ct))
         dl = v3_scale(dl, eq_weight_distance(s, eqs, ct, x->p, t_vol, &c->trk));
@@ -527,17 +541,18 @@ static vec3 nee_volume(const hz_scene *s, const path *P, const vertex *x, const 
 }
 
 /* Light NEE at a surface vertex x. */
-static vec3 nee_surface(const hz_scene *s, const path *P, const vertex *x, rng *g, integ_counters *c) {
+static vec3 nee_surface(const hz_scene *s, const path *P, const vertex *x, integ_counters *c) {
     int li;
-    return direct_light(s, x, &P->st, P->r.time, g, c, &li, 0);
+    return direct_light(s, x, &P->st, P->r.time, P->sp, c, &li, 0);
 }
 
 /* Phase-function continuation from volume v at p. 0 ends the path (roulette). */
-static int continue_phase(path *P, const volume *v, vec3 p, rng *g, integ_counters *c) {
-    if (!roulette(P, g)) return 0;
-    float u1 = rng_f(g), u2 = rng_f(g);
+static int continue_phase(path *P, const volume *v, vec3 p, integ_counters *c) {
+    if (!roulette(P)) return 0;
+    float us[2];
+    spl_2d(P->sp, SPL_SCATTER, us);
     P->r.o = p;
-    P->r.d = smp_hg(v->anisotropy, P->r.d, u1, u2, &P->prev_pdf);
+    P->r.d = smp_hg(v->anisotropy, P->r.d, us[0], us[1], &P->prev_pdf);
     P->prev_delta = 0;
     P->cls = RAY_INDIRECT;
     ++P->depth;
@@ -551,12 +566,14 @@ static int continue_bsdf(const hz_scene *s, path *P, const surf_hit *h, const ma
                          integ_counters *c, integ_result *out) {
     vec3 wo = v3_scale(P->r.d, -1);
     bsdf_sample_out bs;
-    float u1 = rng_f(g), u2 = rng_f(g), u3 = rng_f(g);
-    if (!bsdf_sample(m, h->ns, h->ng, wo, u1, u2, u3, &bs)) return 0;
+    float us[2];
+    spl_2d(P->sp, SPL_SCATTER, us);
+    float u3 = spl_1d(P->sp, SPL_LOBE);
+    if (!bsdf_sample(m, h->ns, h->ng, wo, us[0], us[1], u3, &bs)) return 0;
     P->beta = v3_mul(P->beta, bs.weight);
     if (v3_is_zero(P->beta)) return 0;
     if (bs.crossed && !astk_cross(&P->st, m, h->shape, h->front)) return 0;
-    if (!roulette(P, g)) return 0;
+    if (!roulette(P)) return 0;
     P->prev_delta = (bs.flags & BSDF_SPECULAR) != 0;
     P->prev_pdf = bs.pdf;
     P->prev_vl = vl_here && !P->prev_delta; /* NEE's bsdf_eval has no delta lobe */
@@ -592,14 +609,14 @@ static int volume_vertex(const hz_scene *s, path *P, int vi, float t_vol, const 
     P->beta = v3_mul(P->beta, v->albedo);
     if (v3_is_zero(P->beta)) return 0;
     vertex x = {p, P->r.d, v, NULL, NULL};
-    add(out, v3_mul(P->beta, nee_volume(s, P, &x, eqs, t_vol, vds, g, c)), P->depth + 1);
+    add(out, v3_mul(P->beta, nee_volume(s, P, &x, eqs, t_vol, vds, c)), P->depth + 1);
     P->prev_q = *eqs;
     P->prev_t = t_vol;
     P->prev_vds = vds;
     P->prev_vl = s->nvlights > 0;
     P->prev_p = p;
     if (P->prev_vl) add(out, v3_mul(P->beta, direct_vlights(s, &x, &P->st, P->r.time, g, c)), P->depth + 1);
-    return continue_phase(P, v, p, g, c);
+    return continue_phase(P, v, p, c);
 }
 
 /* A surface that is not an index-matched interface: the albedo AOV, holdouts, NEE and the
@@ -615,7 +632,7 @@ static int surface_vertex(const hz_scene *s, path *P, const surf_hit *h, rng *g,
     int vl_here = 0;
     if (!bsdf_is_delta(m)) {
         vertex x = {h->p, P->r.d, NULL, h, m};
-        add(out, v3_mul(P->beta, nee_surface(s, P, &x, g, c)), P->depth + 1);
+        add(out, v3_mul(P->beta, nee_surface(s, P, &x, c)), P->depth + 1);
         vl_here = s->nvlights > 0;
         if (vl_here) add(out, v3_mul(P->beta, direct_vlights(s, &x, &P->st, P->r.time, g, c)), P->depth + 1);
     }
@@ -636,11 +653,13 @@ static eq_seg eq_segment(const path *P, const aggregate *agg, float tmax) {
 
 /* ---------------------------------------------------------------- the lighting pass */
 
-void integ_radiance(const hz_scene *s, ray3 r, rng *g, integ_counters *c, integ_result *out) {
+void integ_radiance(const hz_scene *s, ray3 r, sampler *sp, integ_counters *c, integ_result *out) {
+    rng *g = &sp->g; /* the stream: what the dimension table does not name (sampler.h) */
     vec3 zero = v3s(0);
     out->radiance = out->emission = out->direct = out->indirect = out->albedo = zero;
     out->depth = 0;
     path P = {0};
+    P.sp = sp;
     P.r = r;
     P.beta = v3s(1);
     P.cls = RAY_CAMERA;
@@ -649,6 +668,7 @@ void integ_radiance(const hz_scene *s, ray3 r, rng *g, integ_counters *c, integ_
     int vds = vds_enabled(s); /* virtual density segments (vds.h) replace equiangular sampling */
     int eq = !vds && eq_enabled(s);
     for (int guard = 0; guard < 1 << 16; ++guard) {
+        spl_bounce(sp, P.depth);
         surf_hit h;
         int hs = s->surfaces && surf_intersect(s->surfaces, &P.r, 0.0f, INFINITY, 1u << P.cls, &h);
         float t_surf = hs ? h.t : INFINITY, t_light = t_surf, t_vol;
@@ -663,7 +683,8 @@ void integ_radiance(const hz_scene *s, ray3 r, rng *g, integ_counters *c, integ_
             if (eqs.on) add(out, v3_mul(P.beta, eq_direct(s, &eqs, &P.st, P.r.time, g, c)), P.depth + 1);
         }
         int vi;
-        if (agg && trk_free_flight(s, agg, &P.r, tmax, P.cls, g, &c->trk, &t_vol, &vi)) {
+        if (agg && trk_free_flight_u(s, agg, &P.r, tmax, P.cls, spl_1d(sp, SPL_FREE_FLIGHT), g, &c->trk, &t_vol,
+                                     &vi)) {
             if (!volume_vertex(s, &P, vi, t_vol, &eqs, vds, g, c, out)) break;
             continue;
         }
@@ -687,6 +708,15 @@ void integ_radiance(const hz_scene *s, ray3 r, rng *g, integ_counters *c, integ_
 
 /* ---------------------------------------------------------------- the alpha pass */
 
+/* Whether a camera-visible member of aggregate a is a matte (holdout) volume. */
+static int has_matte(const hz_scene *s, const aggregate *a) {
+    for (int k = 0; k < a->nvolumes; ++k) {
+        const volume *v = &s->volumes[a->volumes[k]];
+        if (v->matte && (v->visibility & VIS_CAMERA)) return 1;
+    }
+    return 0;
+}
+
 float integ_alpha(const hz_scene *s, ray3 r, rng *g, integ_counters *c) {
     enter_scene(s, &r);
     agg_stack st0;
@@ -705,7 +735,13 @@ float integ_alpha(const hz_scene *s, ray3 r, rng *g, integ_counters *c) {
         if (agg) {
             if (ratio) {
                 float Tp, amp;
-                trk_alpha_ratio(s, agg, &w.r, tmax, g, &c->trk, &Tp, &amp);
+                if (s->render.transmittance == TRANS_MARCH && !has_matte(s, agg)) {
+                    /* no holdout in it: α_m gains nothing, and T is a transmittance */
+                    Tp = trk_transmittance_march(s, agg, &w.r, tmax, RAY_CAMERA, -1, NULL, g, &c->trk);
+                    amp = 0;
+                } else {
+                    trk_alpha_ratio(s, agg, &w.r, tmax, g, &c->trk, &Tp, &amp);
+                }
                 am += T * amp;
                 T *= Tp;
             } else {

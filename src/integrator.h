@@ -3,6 +3,7 @@
 #ifndef HZ_INTEGRATOR_H
 #define HZ_INTEGRATOR_H
 
+#include "sampler.h"
 #include "track.h"
 
 typedef struct integ_counters {
@@ -21,8 +22,9 @@ typedef struct integ_result {
     float depth;     /* distance to that collision (0 for none) */
 } integ_result;
 
-/* Radiance along a camera ray (lighting pass; it writes no alpha). */
-void integ_radiance(const hz_scene *s, ray3 r, rng *g, integ_counters *c, integ_result *out);
+/* Radiance along a camera ray (lighting pass; it writes no alpha), drawing the slots of the
+   dimension table from sp and everything else from its stream (sampler.h). */
+void integ_radiance(const hz_scene *s, ray3 r, sampler *sp, integ_counters *c, integ_result *out);
 /* Alpha along the same camera ray: 1 − T_n − α_m to the first opaque hit, estimated by delta
    tracking (a 0/1 sample: 1 when the first collision belongs to a non-matte volume or an
    opaque surface) or by ratio tracking with the matte correction, per render.alpha_estimator. */

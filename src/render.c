@@ -70,17 +70,19 @@ static int render_pixel(worker *w, int x, int y, int i0, int i1) {
     float sh0 = s->cam.shutter[0], sh1 = s->cam.shutter[1];
     if (w->j->start && i0 < w->j->sample0 + (int)w->j->start[pixel]) i0 = w->j->sample0 + (int)w->j->start[pixel];
     for (int i = i0; i < i1; ++i) {
-        rng g;
-        rng_seed(&g, rp->seed, pixel, (uint64_t)i, 0);
+        sampler sp; /* its values are functions of (seed, pixel, i, dimension): sampler.h */
+        spl_start(&sp, rp->sampler, rp->seed, pixel, (uint32_t)i);
         /* the pixel filter by importance sampling: a tent of radius 1 pixel */
-        float fx = (float)x + 0.5f + smp_tent(rng_f(&g));
-        float fy = (float)y + 0.5f + smp_tent(rng_f(&g));
-        float time = sh0 + (sh1 - sh0) * rng_f(&g);
+        float u[2];
+        spl_2d(&sp, SPL_PIXEL, u);
+        float fx = (float)x + 0.5f + smp_tent(u[0]);
+        float fy = (float)y + 0.5f + smp_tent(u[1]);
+        float time = sh0 + (sh1 - sh0) * spl_1d(&sp, SPL_TIME);
         ray3 r = cam_ray(&s->cam, rp->width, rp->height, fx, fy, time);
         ++w->camera_rays;
         uint64_t evals0 = w->c.trk.density_evals;
         integ_result res;
-        integ_radiance(s, r, &g, &w->c, &res);
+        integ_radiance(s, r, &sp, &w->c, &res);
         vec3 L = res.radiance;
         if (!finite3(L) || !finite3(res.emission) || !finite3(res.direct) || !finite3(res.indirect)) {
             ++w->nonfinite;

@@ -21,6 +21,9 @@ enum { RAY_CAMERA = 0, RAY_SHADOW = 1, RAY_INDIRECT = 2, RAY_CLASSES = 3 };
 
 enum { ACCEL_OCTREE = 0, ACCEL_GRID = 1, ACCEL_NONE = 2 };
 enum { ALPHA_DELTA = 0, ALPHA_RATIO = 1 };
+/* render.transmittance (an extension; track.h): the estimator of shadow, NEE and ratio-alpha
+   transmittance (render.sampler's values are sampler.h's SAMPLER_*) */
+enum { TRANS_RATIO = 0, TRANS_MARCH = 1 };
 enum { SPACE_WORLD = 0, SPACE_CAMERA = 1 };
 /* render.light_sampling (an extension): how direct light is estimated */
 enum { LIGHTS_MIS = 0, LIGHTS_LIGHT = 1, LIGHTS_PHASE = 2 };
@@ -69,6 +72,8 @@ typedef struct render_params {
     int equiangular;             /* equiangular sampling toward sphere and quad lights (integrator.c) */
     int volume_sampling;         /* VSAMPLING_* (vds.c) */
     int vds_candidates;          /* candidates per ray of virtual-density-segment sampling (vds.c) */
+    int sampler;                 /* SAMPLER_* (sampler.h) */
+    int transmittance;           /* TRANS_*: residual ratio tracking, or unbiased ray marching */
 } render_params;
 
 /* A transform that may move: n == 1 is static. Times increase. */

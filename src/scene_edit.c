@@ -95,6 +95,8 @@ static const field_key RENDER_KEYS[] = {
     RF(equiangular, "equiangular", 0),
     RF(volume_sampling, "volume_sampling", 0),
     RF(vds_candidates, "vds_candidates", 0),
+    RF(sampler, "sampler", 0),
+    RF(transmittance, "transmittance", 0),
 };
 #undef RF
 

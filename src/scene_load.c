@@ -17,6 +17,7 @@
 #include "scene.h"
 #include "accel.h"
 #include "film.h"
+#include "sampler.h"
 
 #if defined(__GNUC__)
 #define PRINTF_LIKE(f, a) __attribute__((format(printf, f, a)))
@@ -599,7 +600,7 @@ static hz_status read_render(ctx *c, const json_t *o) {
     static const char *const keys[] = {"width", "height", "spp", "max_depth", "seed", "threads", "output", "alpha",
                                        "alpha_estimator", "accel", "grid_resolution", "octree", "aovs",
                                        "light_sampling", "volume_light_sampling", "volume_light_resolution",
-                                       "equiangular", "volume_sampling", "vds_candidates", NULL};
+                                       "equiangular", "volume_sampling", "vds_candidates", "sampler", "transmittance", NULL};
     static const char *const estimators[] = {"delta", "ratio"};
     static const char *const samplings[] = {"mis", "light", "phase"};
     static const char *const vsamplings[] = {"collision", "nee", "visibility"}; /* VLIGHTS_* (vlight.h) */
@@ -631,6 +632,11 @@ static hz_status read_render(ctx *c, const json_t *o) {
     /* virtual-density-segment sampling (vds.h, docs/rendering.md) */
     TRY(get_enum(c, o, "volume_sampling", OPT, VSAMPLING_DELTA, volsamplings, 2, "delta, vds", &r->volume_sampling));
     TRY(get_int(c, o, "vds_candidates", 4, 1, 256, &r->vds_candidates));
+    /* the low-discrepancy sampler and the ray-marching transmittance (docs/rendering.md) */
+    static const char *const samplers[] = {"independent", "sobol"};     /* SAMPLER_* (sampler.h) */
+    static const char *const transmittances[] = {"ratio", "march"};    /* TRANS_* */
+    TRY(get_enum(c, o, "sampler", OPT, SAMPLER_SOBOL, samplers, 2, "independent, sobol", &r->sampler));
+    TRY(get_enum(c, o, "transmittance", OPT, TRANS_RATIO, transmittances, 2, "march, ratio", &r->transmittance));
     r->octree.threshold = 1.442f;
     r->octree.max_depth = 12;
     r->octree.space = SPACE_WORLD;

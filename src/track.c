@@ -1,7 +1,8 @@
 /* track: the one tracker (track(), after pbrt-v4's SampleT_maj) and the estimators built on
    it: delta tracking (free flight, the delta alpha), residual ratio tracking
    (transmittance), ratio tracking with the matte correction (alpha), and a plain segment walk
-   for estimators that only read the majorants (VDS). */
+   for estimators that only read the majorants (VDS); and, beside it, the unbiased ray-marching
+   transmittance, which pools segments for its combs rather than spending depth along them. */
 #include "track.h"
 #include "volume.h"
 
@@ -42,6 +43,7 @@ typedef struct estimator {
     const hz_scene *s;
     const ray3 *r;
     int cls;                 /* ray class */
+    float u0;                /* the first exponential depth's uniform, from a sampler (< 0: draw from g) */
     /* EST_FREE_FLIGHT: where the real collision was, and whose */
     float t_hit;
     int vol_hit;
@@ -75,7 +77,7 @@ TRK_INLINE int track(const aggregate *a, float tmax, rng *g, trk_counters *c, es
     w.include_empty = 0;
     walk_begin(&w, a, r, 0.0f, tmax, e->cls);
     seg sg;
-    float tau = e->kind == EST_SEGMENTS ? 0.0f : exp_depth(g);
+    float tau = e->kind == EST_SEGMENTS ? 0.0f : e->u0 >= 0 ? -logf(1.0f - e->u0) : exp_depth(g);
     while (walk_next(&w, &sg)) {
         ++c->segments;
         if (!(sg.maj > 0)) continue;
@@ -172,11 +174,17 @@ TRK_INLINE int track(const aggregate *a, float tmax, rng *g, trk_counters *c, es
 
 int trk_free_flight(const hz_scene *s, const aggregate *a, const ray3 *r, float tmax, int cls, rng *g,
                     trk_counters *c, float *t_hit, int *vol_hit) {
+    return trk_free_flight_u(s, a, r, tmax, cls, -1.0f, g, c, t_hit, vol_hit);
+}
+
+int trk_free_flight_u(const hz_scene *s, const aggregate *a, const ray3 *r, float tmax, int cls, float u, rng *g,
+                      trk_counters *c, float *t_hit, int *vol_hit) {
     estimator e = {0};
     e.kind = EST_FREE_FLIGHT;
     e.s = s;
     e.r = r;
     e.cls = cls;
+    e.u0 = u;
     if (!track(a, tmax, g, c, &e)) return 0;
     *t_hit = e.t_hit;
     *vol_hit = e.vol_hit;
@@ -192,6 +200,7 @@ float trk_transmittance_with(const hz_scene *s, const aggregate *a, const ray3 *
                              int use_minorant, rng *g, trk_counters *c) {
     estimator e = {0};
     e.kind = EST_RATIO;
+    e.u0 = -1.0f;
     e.s = s;
     e.r = r;
     e.cls = cls;
@@ -206,6 +215,7 @@ void trk_alpha_ratio(const hz_scene *s, const aggregate *a, const ray3 *r, float
                      float *T_out, float *matte_out) {
     estimator e = {0};
     e.kind = EST_ALPHA_RATIO;
+    e.u0 = -1.0f;
     e.s = s;
     e.r = r;
     e.cls = RAY_CAMERA;
@@ -226,4 +236,129 @@ int trk_segments(const hz_scene *s, const aggregate *a, const ray3 *r, float tma
     e.user = user;
     trk_counters none = {0};
     return track(a, tmax, NULL, c ? c : &none, &e);
+}
+
+/* ---------------------------------------------------------------- unbiased ray marching */
+
+trk_march_params trk_march_default(void) {
+    trk_march_params p = {3.0f, 0.0f, 1.0f, 0.05f};
+    return p;
+}
+
+/* Segments pooled for one comb: the residual majorant rate of each and its prefix measure. */
+enum { MARCH_SEGS = 64, MARCH_ORDERS = 64 };
+typedef struct march_buf {
+    seg sg[MARCH_SEGS];
+    float minor[MARCH_SEGS]; /* control (minorant) extinction of the segment, 1/unit */
+    float rate[MARCH_SEGS];  /* residual majorant maj − minor, 1/unit */
+    int n;
+    double R;                /* residual majorant optical depth Σ rate·length */
+    double tau_min;          /* control optical depth Σ minor·length */
+} march_buf;
+
+/* Σ_j (σ(t_j) − minor)/rate at the N comb points (j + u)·R/N of the residual measure. */
+static double comb(const hz_scene *s, const march_buf *b, const ray3 *r, int N, float u, int cls, int light,
+                   trk_counters *c) {
+    double step = b->R / N, m0 = 0, sum = 0; /* m0: residual measure before segment k */
+    int k = 0;
+    for (int j = 0; j < N; ++j) {
+        double m = (j + (double)u) * step;
+        while (k + 1 < b->n && m >= m0 + (double)b->rate[k] * (b->sg[k].t1 - b->sg[k].t0)) {
+            m0 += (double)b->rate[k] * (b->sg[k].t1 - b->sg[k].t0);
+            ++k;
+        }
+        const seg *sg = &b->sg[k];
+        float t = sg->t0 + (float)((m - m0) / b->rate[k]);
+        t = fminf(fmaxf(t, sg->t0), sg->t1);
+        sum += (trk_extinction(s, sg, ray_at(r, t), cls, light, c) - b->minor[k]) / b->rate[k];
+        ++c->null_collisions;
+    }
+    return sum;
+}
+
+/* Residual ratio tracking over the pooled segments (the rule's choice for a thin piece). */
+static float pooled_ratio(const hz_scene *s, const march_buf *b, const ray3 *r, int cls, int light, rng *g,
+                          trk_counters *c) {
+    float T = expf(-(float)b->tau_min), tau = exp_depth(g);
+    for (int k = 0; k < b->n; ++k) {
+        const seg *sg = &b->sg[k];
+        float t = sg->t0, rate = b->rate[k];
+        for (;;) {
+            float left = (sg->t1 - t) * rate;
+            if (tau >= left) {
+                tau -= left;
+                break;
+            }
+            t += tau / rate;
+            tau = exp_depth(g);
+            T *= 1.0f - (trk_extinction(s, sg, ray_at(r, t), cls, light, c) - b->minor[k]) / rate;
+            ++c->null_collisions;
+        }
+    }
+    return T;
+}
+
+/* One unbiased estimate of exp(−∫σ) over the pooled segments. */
+static float march_estimate(const hz_scene *s, const march_buf *b, const ray3 *r, int cls, int light,
+                            const trk_march_params *mp, rng *g, trk_counters *c) {
+    if (b->n == 0) return 1.0f;
+    if (!(b->R > 0)) return expf(-(float)b->tau_min);
+    if (b->R < mp->ratio_below) return pooled_ratio(s, b, r, cls, light, g, c);
+    double Nf = ceil(b->R * mp->points_per_depth);
+    int N = Nf < 1 ? 1 : (Nf > 4096 ? 4096 : (int)Nf);
+    double cpiv = b->tau_min + b->R * comb(s, b, r, N, rng_f(g), cls, light, c) / N; /* the pivot */
+    /* S = Σ_k w_k, w_k = Π_(i≤k) (c − X_i)/(i·p_i): order k is reached with probability
+       Π p_i, so E[S | c] = Σ (c − τ)^k/k! = e^(c − τ) and E[e^(−c)·S] = e^(−τ) whatever the
+       pivot; the probabilities only trade cost against variance */
+    double S = 1, w = 1, p = mp->q_first;
+    for (int k = 1; k <= MARCH_ORDERS; ++k) {
+        if (p < 1 && rng_f(g) >= p) break;
+        double d = cpiv - (b->tau_min + b->R * comb(s, b, r, N, rng_f(g), cls, light, c) / N);
+        w *= d / (k * p);
+        S += w;
+        if (w == 0) break; /* every later term is 0 too */
+        /* terms shrink as |c − X|/k: p < 1 once k + 1 > 2|c − X|, and the series ends */
+        p = fmin(1.0, (double)mp->q_min + 2.0 * fabs(d) / (k + 1));
+    }
+    return (float)(exp(-cpiv) * S);
+}
+
+float trk_transmittance_march(const hz_scene *s, const aggregate *a, const ray3 *r, float tmax, int cls, int light,
+                              const trk_march_params *mp, rng *g, trk_counters *c) {
+    trk_march_params def = trk_march_default();
+    if (!mp) mp = &def;
+    int links = light >= 0 && s->any_links;
+    walker w;
+    w.include_empty = 0;
+    walk_begin(&w, a, r, 0.0f, tmax, cls);
+    seg sg;
+    march_buf b;
+    b.n = 0;
+    b.R = b.tau_min = 0;
+    float T = 1.0f;
+    while (walk_next(&w, &sg)) {
+        ++c->segments;
+        if (!(sg.maj > 0)) continue;
+        float minor = sg.min > 0 && !links ? sg.min : 0.0f;
+        float len = sg.t1 - sg.t0, rate = sg.maj - minor;
+        if (!(rate > 1e-6f * sg.maj)) { /* homogeneous: exact */
+            T *= expf(-minor * len);
+            continue;
+        }
+        b.sg[b.n] = sg;
+        b.minor[b.n] = minor;
+        b.rate[b.n] = rate;
+        b.R += (double)rate * len;
+        b.tau_min += (double)minor * len;
+        if (++b.n < MARCH_SEGS) continue;
+        T *= march_estimate(s, &b, r, cls, light, mp, g, c); /* disjoint pieces multiply */
+        b.n = 0;
+        b.R = b.tau_min = 0;
+        /* roulette as trk_transmittance_with, on |T| (the series may go negative) */
+        if (fabsf(T) < 0.05f) {
+            if (T == 0 || isnan(T) || rng_f(g) < 0.5f) return 0.0f;
+            T *= 2.0f;
+        }
+    }
+    return T * march_estimate(s, &b, r, cls, light, mp, g, c);
 }

@@ -47,4 +47,34 @@ void trk_alpha_ratio(const hz_scene *s, const aggregate *a, const ray3 *r, float
 int trk_segments(const hz_scene *s, const aggregate *a, const ray3 *r, float tmax, int cls, trk_counters *c,
                  int (*on_segment)(void *user, const seg *sg), void *user);
 
+/* The unbiased ray-marching estimator's parameters (Kettunen, d'Eon, Pantaleoni and Novák
+   2021; docs/rendering.md). */
+typedef struct trk_march_params {
+    float points_per_depth; /* comb points per unit of residual optical depth (maj − min)·length */
+    float ratio_below;      /* the rule: a piece of ray whose residual optical depth is below this
+                               is estimated by residual ratio tracking instead */
+    float q_first;          /* probability of evaluating the first-order term */
+    float q_min;            /* floor of the later orders' probabilities */
+} trk_march_params;
+
+/* The renderer's parameters (measured: docs/performance.md). */
+trk_march_params trk_march_default(void);
+
+/* Transmittance along r over (0, tmax) by the unbiased ray-marching estimator. The ray's
+   segments are pooled in pieces of up to 64; on a piece of residual optical depth R (over the
+   segment minorants, the control variate) the optical depth is estimated by jittered
+   equidistant combs of ceil(R·points_per_depth) points, uniform in the residual majorant's
+   measure; T = e^(−c)·Σ_k Π_(i≤k) (c − X_i)/i, a power series around the pivot comb c with
+   independent combs X_i, its order chosen by Russian roulette, unbiased for any pivot. A
+   piece with R below ratio_below uses residual ratio tracking; homogeneous segments are
+   exact. The estimate may be negative or above 1; its mean is T. Light, cls and the control
+   variate as for trk_transmittance. mp NULL: trk_march_default(). */
+float trk_transmittance_march(const hz_scene *s, const aggregate *a, const ray3 *r, float tmax, int cls, int light,
+                              const trk_march_params *mp, rng *g, trk_counters *c);
+
+/* Delta tracking whose first exponential optical depth comes from the uniform u (a sampler
+   dimension); trk_free_flight is this with u drawn from g. */
+int trk_free_flight_u(const hz_scene *s, const aggregate *a, const ray3 *r, float tmax, int cls, float u, rng *g,
+                      trk_counters *c, float *t_hit, int *vol_hit);
+
 #endif

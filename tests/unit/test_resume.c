@@ -1,7 +1,9 @@
 /* test_resume: a render stopped early through the library (hz_request_stop from the progress
    callback, a time limit) keeps an even image of fewer samples, and a checkpoint of it
    resumed, with another thread count, finishes bitwise equal to the uninterrupted render;
-   the stopped image's mean agrees with an uninterrupted render at the same spp. */
+   the stopped image's mean agrees with an uninterrupted render at the same spp. All of it
+   twice: with independent samples and ratio tracking, and with the Sobol sampler and the
+   ray-marching transmittance (render.sampler, render.transmittance). */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -9,14 +11,20 @@
 
 #include "testlib.h"
 
+#define SCENE_REST \
+    "\"camera\":{\"fov\":40,\"transform\":[{\"look_at\":{\"eye\":[0,0,6],\"target\":[0,0,0],\"up\":[0,1,0]}}]}," \
+    "\"lights\":[{\"type\":\"sphere\",\"center\":[2,2,2],\"radius\":0.4,\"radiance\":[20,20,20]}," \
+    "{\"type\":\"environment\",\"radiance\":[0.2,0.25,0.3]}]," \
+    "\"volumes\":[{\"density\":{\"type\":\"noise\",\"bounds\":[[-2,-1.5,-1.5],[2,1.5,1.5]],\"frequency\":1.3," \
+    "\"octaves\":3,\"seed\":4,\"coverage\":0.6},\"density_scale\":5,\"albedo\":[0.9,0.85,0.8]}]}"
+static const char *scene_sobol =
+    "{\"format\":\"haze-1\",\"render\":{\"width\":40,\"height\":28,\"spp\":384,\"max_depth\":6,\"seed\":9,"
+    "\"threads\":2,\"aovs\":[\"albedo\",\"direct\"],\"sampler\":\"sobol\",\"transmittance\":\"march\","
+    "\"alpha_estimator\":\"ratio\"}," SCENE_REST;
 static const char *scene_json =
     "{\"format\":\"haze-1\",\"render\":{\"width\":40,\"height\":28,\"spp\":384,\"max_depth\":6,\"seed\":9,"
-    "\"threads\":2,\"aovs\":[\"albedo\",\"direct\"]},"
-    "\"camera\":{\"fov\":40,\"transform\":[{\"look_at\":{\"eye\":[0,0,6],\"target\":[0,0,0],\"up\":[0,1,0]}}]},"
-    "\"lights\":[{\"type\":\"sphere\",\"center\":[2,2,2],\"radius\":0.4,\"radiance\":[20,20,20]},"
-    "{\"type\":\"environment\",\"radiance\":[0.2,0.25,0.3]}],"
-    "\"volumes\":[{\"density\":{\"type\":\"noise\",\"bounds\":[[-2,-1.5,-1.5],[2,1.5,1.5]],\"frequency\":1.3,"
-    "\"octaves\":3,\"seed\":4,\"coverage\":0.6},\"density_scale\":5,\"albedo\":[0.9,0.85,0.8]}]}";
+    "\"threads\":2,\"aovs\":[\"albedo\",\"direct\"],\"sampler\":\"independent\",\"transmittance\":\"ratio\"},"
+    SCENE_REST;
 
 typedef struct {
     double fraction; /* ask to stop once this fraction of the samples is done */
@@ -55,8 +63,8 @@ static hz_scene *load(const char *path, const hz_overrides *ov) {
     return s;
 }
 
-int main(void) {
-    const char *path = tl_write_scene("resume", scene_json);
+static void run_case(const char *name, const char *json) {
+    const char *path = tl_write_scene(name, json);
     hz_overrides ov;
     hz_overrides_init(&ov);
     hz_stats st;
@@ -64,7 +72,7 @@ int main(void) {
 
     hz_scene *ref = tl_render(path, &ov, &st);
     CHECK(ref && !st.stopped && st.spp == 384, "uninterrupted render");
-    if (!ref) return tl_finish("test_resume");
+    if (!ref) return;
 
     /* stopped at about 40% from the progress callback */
     hz_clear_stop();
@@ -160,5 +168,10 @@ int main(void) {
     hz_clear_stop();
     hz_scene_free(none);
     hz_scene_free(ref);
+}
+
+int main(void) {
+    run_case("resume", scene_json);
+    run_case("resume_sobol", scene_sobol);
     return tl_finish("test_resume");
 }
