@@ -69,7 +69,7 @@ int main(int argc, char **argv) {
            "vs rrt");
     double eff_rrt = 0;
     for (int m = 0; m < nv; ++m) {
-        trk_counters c = {0, 0, 0, 0};
+        trk_counters c = {0};
         double sum = 0, sum2 = 0;
         for (long i = 0; i < nrays; ++i) {
             rng h;

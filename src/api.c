@@ -29,7 +29,7 @@ void hz_overrides_init(hz_overrides *o) {
 }
 
 /* The grids of volume i, each with the key that names it (and the name it was asked by). */
-static int volume_grids(const volume *v, int i, const struct nvdb_grid *g[3], char keys[3][64], const char *asked[3]) {
+static int volume_grids(const volume *v, int i, const struct nvdb_grid *g[4], char keys[4][64], const char *asked[4]) {
     int n = 0;
     if (v->density.vdb) {
         asked[n] = v->density.grid;
@@ -46,6 +46,11 @@ static int volume_grids(const volume *v, int i, const struct nvdb_grid *g[3], ch
         g[n] = v->emit_grid;
         snprintf(keys[n++], 64, "volumes[%d].emission", i);
     }
+    if (v->color_grid) {
+        asked[n] = v->color_grid_name;
+        g[n] = v->color_grid;
+        snprintf(keys[n++], 64, "volumes[%d].color_grid", i);
+    }
     return n;
 }
 
@@ -58,9 +63,9 @@ static int picks_one(const char *name) {
 /* Whether grid g belongs to a volume before i (its warnings are said once). */
 static int seen_before(const hz_scene *s, int i, const struct nvdb_grid *g) {
     for (int j = 0; j < i; ++j) {
-        const struct nvdb_grid *h[3];
-        char k[3][64];
-        const char *q[3];
+        const struct nvdb_grid *h[4];
+        char k[4][64];
+        const char *q[4];
         int n = volume_grids(&s->volumes[j], j, h, k, q);
         for (int a = 0; a < n; ++a)
             if (h[a] == g) return 1;
@@ -72,9 +77,9 @@ static int seen_before(const hz_scene *s, int i, const struct nvdb_grid *g) {
    blackbody emission whose hottest voxel is too cold to glow (a 0..1 grid read as kelvin). */
 static void warn_grids(hz_scene *s, const char *path, int i) {
     const volume *v = &s->volumes[i];
-    const struct nvdb_grid *g[3];
-    char keys[3][64];
-    const char *asked[3];
+    const struct nvdb_grid *g[4];
+    char keys[4][64];
+    const char *asked[4];
     int n = volume_grids(v, i, g, keys, asked);
     for (int a = 0; a < n; ++a) {
         int dups = picks_one(asked[a]) ? 1 : nvdb_grid_duplicates(g[a]);
@@ -123,6 +128,23 @@ hz_status api_scene_new(hz_context *ctx, hz_scene **out, hz_error *err) {
 
 int api_build_threads(const hz_scene *s) { return s->render.threads > 0 ? s->render.threads : s->default_threads; }
 
+hz_status api_film_create(const hz_scene *s, int width, int height, film **out, hz_error *err) {
+    /* light groups (render.aovs "lightgroup:NAME") are layers lightgroup_NAME of the film */
+    char layer_names[HZ_LIGHTGROUPS_MAX][HZ_LIGHTGROUP_NAME + 11];
+    const char *layers[HZ_LIGHTGROUPS_MAX];
+    for (int g = 0; g < s->render.nlightgroups; ++g) {
+        snprintf(layer_names[g], sizeof layer_names[g], "lightgroup_%s", s->render.lightgroups[g]);
+        layers[g] = layer_names[g];
+    }
+    hz_status st = film_create_layers(out, width, height, s->render.aovs, layers, s->render.nlightgroups, err);
+    if (st == HZ_OK) (*out)->alpha = s->render.alpha; /* no alpha pass: no A channel either */
+    if (st == HZ_OK && s->render.deep && (st = film_add_deep(*out, s->render.deep_samples, err)) != HZ_OK) {
+        film_free(*out);
+        *out = NULL;
+    }
+    return st;
+}
+
 hz_status api_scene_finish(hz_scene *s, const hz_overrides *ov, hz_error *err) {
     const char *path = s->path;
     double t0 = now_seconds();
@@ -149,6 +171,22 @@ hz_status api_scene_finish(hz_scene *s, const hz_overrides *ov, hz_error *err) {
                 break;
             }
         }
+        if (v->color_grid_name[0]) {
+            st = dens_open_grid(&v->density, v->color_grid_name, NVDB_VEC3, &v->color_grid, err);
+            if (st != HZ_OK) {
+                char msg[sizeof err->message];
+                snprintf(msg, sizeof msg, "%s", err->message);
+                hz_errorf(err, st, "%s: volumes[%d].color_grid: %s", path, i, msg);
+                break;
+            }
+        }
+        if ((st = vol_prepare_chroma(v, err)) != HZ_OK) {
+            char msg[sizeof err->message];
+            snprintf(msg, sizeof msg, "%s", err->message);
+            hz_errorf(err, st, "%s: volumes[%d]: %s", path, i, msg);
+            break;
+        }
+        s->any_chroma |= v->chroma;
         long long nan = nvdb_nan_count(&v->density);
         if (nan) scene_warn(s, "%s: volumes[%d]: %s: %lld NaN or infinite voxels read as 0", path, i, v->density.file, nan);
         long long neg = nvdb_negative_count(&v->density);
@@ -179,14 +217,14 @@ hz_status api_scene_finish(hz_scene *s, const hz_overrides *ov, hz_error *err) {
     if (st == HZ_OK) st = vl_prepare(s, err); /* volume lights: after volumes and aggregates */
     if (st == HZ_OK) st = light_prepare(s, err);
     if (st == HZ_OK) light_prepare_selection(s, s->naggregates > 0 ? s->aggregates[0].bounds : box_empty());
-    if (st == HZ_OK) st = film_create(&s->film, s->render.width, s->render.height, s->render.aovs, err);
-    if (st == HZ_OK) s->film->alpha = s->render.alpha; /* no alpha pass: no A channel either */
+    if (st == HZ_OK) st = api_film_create(s, s->render.width, s->render.height, &s->film, err);
     return st;
 }
 
 /* Loads a scene from src on ctx, keeping what may change after load (scene_edit.c). */
 static hz_status load_source(hz_context *ctx, const scene_source *src_in, const hz_overrides *ov, hz_scene **out,
                              hz_error *err) {
+    /* hz_overrides has no size and stays as it was: the frame comes in src_in */
     *out = NULL;
     hz_scene *s;
     hz_status st = api_scene_new(ctx, &s, err);
@@ -224,6 +262,22 @@ hz_status hz_scene_load_file(hz_context *ctx, const char *path, const hz_overrid
     return load_source(ctx, &src, ov, out, err);
 }
 
+hz_status hz_scene_load_frame(hz_context *ctx, const char *path, const hz_overrides *ov, int frame, hz_scene **out,
+                              hz_error *err) {
+    API_ERR(err);
+    if (!out || !path || frame < -1 || frame > HZ_MAX_FRAME) {
+        if (out) *out = NULL;
+        return ctx_failf(ctx, err, HZ_ERR_INVALID, "hz_scene_load_frame: %s",
+                         !path ? "path is NULL" : !out ? "out is NULL" : "frame must be -1 or 0 to HZ_MAX_FRAME");
+    }
+    scene_source src;
+    memset(&src, 0, sizeof src);
+    src.path = path;
+    src.has_frame = frame >= 0;
+    src.frame = frame >= 0 ? frame : 0;
+    return load_source(ctx, &src, ov, out, err);
+}
+
 hz_status hz_scene_load(const char *path, const hz_overrides *ov, hz_scene **out, hz_error *err) {
     return hz_scene_load_file(NULL, path, ov, out, err);
 }
@@ -253,6 +307,8 @@ void api_scene_clear(hz_scene *s) {
         s->volumes[i].linked = NULL;
         nvdb_grid_close(s->volumes[i].emit_grid);
         s->volumes[i].emit_grid = NULL;
+        nvdb_grid_close(s->volumes[i].color_grid);
+        s->volumes[i].color_grid = NULL;
     }
     mem_free(s->given_path);
     s->given_path = NULL;
@@ -339,6 +395,10 @@ static image_meta meta_of(const hz_scene *s, double seconds) {
     m.spp = s->film->spp;
     m.spp_target = s->render.spp;
     m.render_seconds = seconds;
+    m.stopped = !s->film->complete;
+    m.exr_type = s->render.exr_type;
+    m.compression = s->render.exr_compression;
+    m.noise_target = s->render.noise_target;
     return m;
 }
 
@@ -367,6 +427,38 @@ hz_status hz_write_png(const hz_scene *s, const char *path, hz_error *err) {
     return ctx_fail(s->ctx, st, err);
 }
 
+int hz_scene_deep(const hz_scene *s) { return s && s->film && s->film->deep > 0; }
+
+hz_status hz_write_deep_exr(const hz_scene *s, const char *path, hz_error *err) {
+    API_ERR(err);
+    hz_status st = need_film(s, "hz_write_deep_exr", err);
+    if (st != HZ_OK) return st;
+    if (!path || !s->film->deep) {
+        hz_errorf(err, HZ_ERR_INVALID, "%s: hz_write_deep_exr: %s", s->path,
+                  !path ? "path is NULL" : "the scene has no deep image (render.deep)");
+        return ctx_fail(s->ctx, HZ_ERR_INVALID, err);
+    }
+    image_meta m = meta_of(s, s->last_render_seconds);
+    CTX_ENTER(s->ctx);
+    st = film_write_deep_exr(s->film, &m, path, err);
+    CTX_LEAVE();
+    return ctx_fail(s->ctx, st, err);
+}
+
+hz_status hz_write_preview(const hz_scene *s, const char *exr, const char *png, hz_error *err) {
+    API_ERR(err);
+    hz_status st = need_film(s, "hz_write_preview", err);
+    if (st != HZ_OK) return st;
+    image_meta m = meta_of(s, 0);
+    m.stopped = 1;
+    m.spp = (int)film_fewest(s->film);
+    CTX_ENTER(s->ctx);
+    st = exr ? film_write_exr(s->film, &m, exr, err) : HZ_OK;
+    if (st == HZ_OK && png) st = film_write_png(s->film, png, err);
+    CTX_LEAVE();
+    return ctx_fail(s->ctx, st, err);
+}
+
 const char *hz_scene_output(const hz_scene *s) { return s->render.output; }
 const char *hz_scene_name(const hz_scene *s) { return s->given_path ? s->given_path : s->path; }
 int hz_scene_warning_count(const hz_scene *s) { return s->nwarnings; }
@@ -381,7 +473,7 @@ void hz_film_pixel(const hz_scene *s, int x, int y, double mean[4], double var_o
     size_t p = (size_t)y * f->width + x;
     double n = film_samples(f, p) > 0 ? film_samples(f, p) : 1;
     for (int c = 0; c < 4; ++c) {
-        double m = f->sum[p * f->nchannels + c] / n;
+        double m = f->sum[p * (size_t)f->nsums + (size_t)c] / n;
         double m2 = f->sumsq[p * 4 + c] / n;
         mean[c] = m;
         var_of_mean[c] = n > 1 ? fmax(0.0, (m2 - m * m) * n / (n - 1)) / n : 0.0;
@@ -406,14 +498,14 @@ typedef struct grid_use {
 } grid_use;
 
 static int scene_grids(const hz_scene *s, grid_use **out) {
-    int cap = 3 * (s->nvolumes > 0 ? s->nvolumes : 1), n = 0;
+    int cap = 4 * (s->nvolumes > 0 ? s->nvolumes : 1), n = 0;
     grid_use *u = mem_calloc((size_t)cap, sizeof *u);
     *out = u;
     if (!u) return 0;
     for (int i = 0; i < s->nvolumes; ++i) {
-        const struct nvdb_grid *g[3];
-        char keys[3][64];
-        const char *asked[3];
+        const struct nvdb_grid *g[4];
+        char keys[4][64];
+        const char *asked[4];
         int k = volume_grids(&s->volumes[i], i, g, keys, asked);
         for (int a = 0; a < k; ++a) {
             int j = 0;

@@ -10,6 +10,7 @@
 #include "light.h"
 #include "light_select.h"
 #include "sampling.h"
+#include "spectral.h"
 #include "surface.h"
 #include "vds.h"
 #include "vlight.h"
@@ -103,13 +104,15 @@ static inline int no_light(float T) { return T == 0 || isnan(T); }
 /* Transmittance from o along wi over dist toward light `target` (-1: none), walking the
    aggregates the stack gives, through index-matched interfaces. Other surfaces block: light
    reaches the inside of a dielectric through path continuation, as in pbrt-v4, since a
-   straight shadow ray cannot follow refraction. Emitters other than the target block too. */
-static float shadow(const hz_scene *s, const agg_stack *stk, vec3 o, vec3 wi, float dist, int target, float time,
-                    rng *g, integ_counters *c) {
+   straight shadow ray cannot follow refraction. Emitters other than the target block too.
+   Per channel: with chromatic media each channel has its own (spectral.h); else all three are
+   the one grey estimate. */
+static vec3 shadow(const hz_scene *s, const agg_stack *stk, vec3 o, vec3 wi, float dist, int target, float time,
+                   rng *g, integ_counters *c) {
     ray3 sr = {o, wi, time};
     float th;
     int hit = light_hit(s, &sr, 0.0f, dist, &th);
-    if (hit >= 0 && hit != target) return 0.0f;
+    if (hit >= 0 && hit != target) return v3s(0);
     ++c->shadow_rays;
     astk_walk w;
     astk_begin(&w, stk, sr, dist);
@@ -117,13 +120,20 @@ static float shadow(const hz_scene *s, const agg_stack *stk, vec3 o, vec3 wi, fl
     int hs;
     const aggregate *a;
     float T = 1.0f;
+    vec3 T3 = v3s(1);
+    int chroma = s->any_chroma;
     while (astk_leg(s, &w, VIS_SHADOW, &h, &hs, &a)) {
-        if (a) T *= transmittance(s, a, &w.r, hs ? h.t : w.left, RAY_SHADOW, target, g, &c->trk);
-        if (!hs || no_light(T)) return T;
-        if (astk_next(s, &w, &h) != ASTK_CROSSED) return 0.0f;
-        if (!(w.left > 0)) return T;
+        if (a && chroma) {
+            T3 = v3_mul(T3, spec_transmittance(s, a, &w.r, hs ? h.t : w.left, RAY_SHADOW, target, g, &c->trk[HZ_RAYS_SHADOW]));
+            T = v3_maxc(T3);
+        } else if (a) {
+            T *= transmittance(s, a, &w.r, hs ? h.t : w.left, RAY_SHADOW, target, g, &c->trk[HZ_RAYS_SHADOW]);
+        }
+        if (!hs || no_light(T)) return chroma ? T3 : v3s(T);
+        if (astk_next(s, &w, &h) != ASTK_CROSSED) return v3s(0);
+        if (!(w.left > 0)) return chroma ? T3 : v3s(T);
     }
-    return 0.0f;
+    return v3s(0);
 }
 
 /* ---------------------------------------------------------------- MIS weights */
@@ -186,10 +196,11 @@ static vec3 direct_light(const hz_scene *s, const vertex *x, const agg_stack *st
         o = surf_spawn(x->h, ls.wi);
     }
     if (s->render.light_sampling == LIGHTS_PHASE && !ls.delta) return v3s(0); /* phase sampling alone finds it */
-    float T = shadow(s, st, o, ls.wi, ls.dist, li, time, g, c);
-    if (no_light(T)) return v3s(0);
+    vec3 T = shadow(s, st, o, ls.wi, ls.dist, li, time, g, c);
+    if (s->any_chroma ? v3_is_zero(T) : no_light(T.x)) return v3s(0);
     float w = mis_light_nee(s, &ls, l, spdf);
-    return v3_scale(v3_mul(ls.li, f), T * w / (ls.pdf * l->select));
+    if (s->any_chroma) return v3_mul(v3_scale(v3_mul(ls.li, f), w / (ls.pdf * l->select)), T);
+    return v3_scale(v3_mul(ls.li, f), T.x * w / (ls.pdf * l->select));
 }
 
 /* Direct light arriving at o from along unit d, as next-event estimation with a delta light
@@ -201,21 +212,24 @@ static vec3 direct_light(const hz_scene *s, const vertex *x, const agg_stack *st
    linked to a light is null matter for that light's shadows. So a mirror, or glass, shows a
    light through the volumes linked to it, as a rough surface there would in the limit of
    zero roughness; what it shows of the volumes themselves comes from the continuation. */
-static vec3 direct_along(const hz_scene *s, const agg_stack *st, vec3 o, vec3 d, float time, rng *g,
-                         integ_counters *c) {
+static void add_lit(integ_result *out, vec3 x, int depth, const light *l);
+/* (added to out times beta, light by light, at depth: each to its light group) */
+static void direct_along(const hz_scene *s, const agg_stack *st, vec3 o, vec3 d, float time, rng *g,
+                         integ_counters *c, integ_result *out, vec3 beta, int depth) {
     ray3 r = {o, d, time};
     float t;
     int li = light_hit(s, &r, 0.0f, INFINITY, &t);
     if (li >= 0) {
         vec3 le = light_emitted(&s->lights[li], &r, t);
-        return v3_is_zero(le) ? le : v3_scale(le, shadow(s, st, o, d, t, li, time, g, c));
+        if (!v3_is_zero(le))
+            add_lit(out, v3_mul(beta, v3_mul(le, shadow(s, st, o, d, t, li, time, g, c))), depth, &s->lights[li]);
+        return;
     }
-    vec3 sum = v3s(0);
     for (int i = 0; i < s->nlights; ++i) {
         vec3 le = light_escaped(&s->lights[i], d);
-        if (!v3_is_zero(le)) sum = v3_add(sum, v3_scale(le, shadow(s, st, o, d, INFINITY, i, time, g, c)));
+        if (!v3_is_zero(le))
+            add_lit(out, v3_mul(beta, v3_mul(le, shadow(s, st, o, d, INFINITY, i, time, g, c))), depth, &s->lights[i]);
     }
-    return sum;
 }
 
 /* Volume emission that a ray from o along unit d picks up at its first real collision: the
@@ -237,7 +251,8 @@ static vec3 emission_ray(const hz_scene *s, const agg_stack *stk, vec3 o, vec3 d
         float t_surf = hs ? h.t : INFINITY, t_light = t_surf, t_vol;
         int lh = light_hit(s, &w.r, 0.0f, t_surf, &t_light) >= 0;
         int vi;
-        if (agg && trk_free_flight(s, agg, &w.r, lh ? t_light : t_surf, RAY_INDIRECT, g, &c->trk, &t_vol, &vi)) {
+        if (agg && trk_free_flight(s, agg, &w.r, lh ? t_light : t_surf, RAY_INDIRECT, g, &c->trk[HZ_RAYS_SHADOW],
+                                   &t_vol, &vi)) {
             const volume *v = &s->volumes[vi];
             if (!v->vlight || v->matte) return v3s(0);
             return v3_mul(v3_sub(v3s(1), v->albedo), vol_emission(v, ray_at(&w.r, t_vol), w.r.time));
@@ -317,7 +332,8 @@ typedef struct eq_seg {
 } eq_seg;
 
 static int eq_enabled(const hz_scene *s) {
-    if (!s->render.equiangular || s->any_links || s->render.light_sampling == LIGHTS_PHASE) return 0;
+    /* chromatic media: off (its transmittances and weights are one channel's) */
+    if (!s->render.equiangular || s->any_links || s->any_chroma || s->render.light_sampling == LIGHTS_PHASE) return 0;
     for (int i = 0; i < s->nvolumes; ++i)
         if (!vol_is_static(&s->volumes[i])) return 0; /* moving or velocity-blurred */
     return 1;
@@ -381,9 +397,10 @@ static float eq_weight_point(float pe, float nm, float all, float t) {
 }
 
 static vec3 eq_direct(const hz_scene *s, const eq_seg *q, const agg_stack *st, float time, rng *g,
-                      integ_counters *c) {
+                      integ_counters *c, int *chosen) {
     float u = rng_f(g), ut = rng_f(g), u1 = rng_f(g), u2 = rng_f(g);
     int li = lsel_light(s, u); /* as direct_light picks */
+    *chosen = li;
     vec3 ct;
     if (li < 0 || !eq_target(&s->lights[li], &ct)) return v3s(0);
     const light *l = &s->lights[li];
@@ -399,14 +416,14 @@ static vec3 eq_direct(const hz_scene *s, const eq_seg *q, const agg_stack *st, f
     if (!light_sample_at(l, p, u1, u2, &ls) || !(ls.pdf > 0)) return v3s(0);
     float nm, all;
     vec3 scat;
-    eq_sigma(s, q, p, &nm, &all, q->d, ls.wi, &scat, &c->trk);
+    eq_sigma(s, q, p, &nm, &all, q->d, ls.wi, &scat, INTEG_PATH(c, q->cls));
     if (v3_is_zero(scat)) return v3s(0);
     float w = eq_weight_point(pe, nm, all, t);
     if (!(w > 0)) return v3s(0);
     ray3 r = {q->o, q->d, time};
-    float T0 = transmittance(s, q->agg, &r, t, q->cls, -1, g, &c->trk);
+    float T0 = transmittance(s, q->agg, &r, t, q->cls, -1, g, INTEG_PATH(c, q->cls));
     if (no_light(T0)) return v3s(0);
-    float Tl = shadow(s, st, p, ls.wi, ls.dist, li, time, g, c);
+    float Tl = shadow(s, st, p, ls.wi, ls.dist, li, time, g, c).x; /* grey: eq_enabled */
     if (no_light(Tl)) return v3s(0);
     return v3_scale(v3_mul(scat, ls.li), T0 * Tl * w / (pe * ls.pdf * l->select));
 }
@@ -422,12 +439,14 @@ static vec3 eq_direct(const hz_scene *s, const eq_seg *q, const agg_stack *st, f
    their direct light at volume vertices is counted once; environment lights, emission, volume
    lights and surface vertices are estimated as without it. */
 static vec3 vds_direct(const hz_scene *s, const aggregate *agg, const agg_stack *st, const ray3 *r, float tmax,
-                       int cls, rng *g, integ_counters *c) {
+                       int cls, rng *g, integ_counters *c, int *chosen) {
     vds_pick pk;
-    if (!vds_pick_point(s, agg, r, tmax, cls, g, &c->trk, &pk)) return v3s(0);
-    float T0 = transmittance(s, agg, r, pk.t, cls, -1, g, &c->trk);
+    *chosen = -1;
+    if (!vds_pick_point(s, agg, r, tmax, cls, g, INTEG_PATH(c, cls), &pk)) return v3s(0);
+    *chosen = pk.light;
+    float T0 = transmittance(s, agg, r, pk.t, cls, -1, g, INTEG_PATH(c, cls));
     if (no_light(T0)) return v3s(0);
-    float Tl = shadow(s, st, pk.p, pk.wi, pk.dist, pk.light, r->time, g, c);
+    float Tl = shadow(s, st, pk.p, pk.wi, pk.dist, pk.light, r->time, g, c).x; /* grey: vds_enabled */
     if (no_light(Tl)) return v3s(0);
     return v3_scale(pk.weight, T0 * Tl);
 }
@@ -453,6 +472,7 @@ typedef struct path {
     int prev_vds;      /* it was in a volume and left its VDS-covered lights to vds_direct */
     eq_seg prev_q;     /* equiangular: the segment it lay on (on = 0: none) */
     float prev_t;      /* and its distance along it */
+    int seen0;         /* the camera ray's first collision set the albedo and depth AOVs */
 } path;
 
 /* Adds contribution x, reached after `depth` scattering events, to the result. */
@@ -465,6 +485,15 @@ static void add(integ_result *out, vec3 x, int depth) {
     else
         out->indirect = v3_add(out->indirect, x);
 }
+
+/* The same for light from light l (NULL: none chosen): scattered light also goes to l's
+   light group, so emission plus the groups is the beauty when every light has one. */
+static void add_lit(integ_result *out, vec3 x, int depth, const light *l) {
+    add(out, x, depth);
+    if (depth > 0 && l && l->group >= 0) out->group[l->group] = v3_add(out->group[l->group], x);
+}
+
+static const light *light_at(const hz_scene *s, int li) { return li >= 0 ? &s->lights[li] : NULL; }
 
 /* Russian roulette on the throughput's largest channel, from the third bounce: 0 ends the
    path. */
@@ -501,8 +530,8 @@ static float mis_emitter_hit(const hz_scene *s, const path *P, const light *l, t
 static void hit_light(const hz_scene *s, const path *P, int li, float t_light, integ_counters *c, integ_result *out) {
     const light *l = &s->lights[li];
     if ((P->cls == RAY_CAMERA || !s->any_links) && !(P->prev_vds && vds_covers(l))) {
-        float w = mis_emitter_hit(s, P, l, &c->trk);
-        add(out, v3_mul(P->beta, v3_scale(light_emitted(l, &P->r, t_light), w)), P->depth);
+        float w = mis_emitter_hit(s, P, l, INTEG_PATH(c, P->cls));
+        add_lit(out, v3_mul(P->beta, v3_scale(light_emitted(l, &P->r, t_light), w)), P->depth, l);
     }
 }
 
@@ -511,10 +540,11 @@ static void hit_escaped(const hz_scene *s, const path *P, integ_counters *c, int
     if (P->cls != RAY_CAMERA && s->any_links) return;
     for (int i = 0; i < s->nlights; ++i) {
         const light *l = &s->lights[i];
+        if (P->cls == RAY_CAMERA && l->camera_hidden) continue; /* seen through: alpha 0, black */
         vec3 le = light_escaped(l, P->r.d);
         if (v3_is_zero(le)) continue;
-        float w = mis_emitter_hit(s, P, l, &c->trk);
-        add(out, v3_mul(P->beta, v3_scale(le, w)), P->depth);
+        float w = mis_emitter_hit(s, P, l, INTEG_PATH(c, P->cls));
+        add_lit(out, v3_mul(P->beta, v3_scale(le, w)), P->depth, l);
     }
 }
 
@@ -523,7 +553,8 @@ static void hit_escaped(const hz_scene *s, const path *P, integ_counters *c, int
    technique of that MIS. */
 static void hit_volume_emission(const hz_scene *s, const path *P, const volume *v, vec3 p, integ_result *out) {
     float w = v->vlight && P->prev_vl ? mis_vlight(P->prev_pdf, vl_dir_pdf(s, P->prev_p, P->r.d)) : 1.0f;
-    add(out, v3_mul(P->beta, v3_scale(v3_mul(v3_sub(v3s(1), v->albedo), vol_emission(v, p, P->r.time)), w)), P->depth);
+    vec3 absorbed = v->chroma ? v->abs_frac : v3_sub(v3s(1), v->albedo);
+    add(out, v3_mul(P->beta, v3_scale(v3_mul(absorbed, vol_emission(v, p, P->r.time)), w)), P->depth);
 }
 
 /* ---------------------------------------------------------------- vertices */
@@ -531,19 +562,19 @@ static void hit_volume_emission(const hz_scene *s, const path *P, const volume *
 /* Light NEE at a volume vertex x on the segment eqs (t_vol along it); with VDS on, the
    lights it covers are left to vds_direct. Its share against equiangular sampling is w_d. */
 static vec3 nee_volume(const hz_scene *s, const path *P, const vertex *x, const eq_seg *eqs, float t_vol, int vds,
-                       integ_counters *c) {
+                       integ_counters *c, int *chosen) {
     int li;
     vec3 dl = direct_light(s, x, &P->st, P->r.time, P->sp, c, &li, vds);
+    *chosen = li;
     vec3 ct;
     if (eqs->on && li >= 0 && !v3_is_zero(dl) && eq_target(&s->lights[li], &ct))
-        dl = v3_scale(dl, eq_weight_distance(s, eqs, ct, x->p, t_vol, &c->trk));
+        dl = v3_scale(dl, eq_weight_distance(s, eqs, ct, x->p, t_vol, INTEG_PATH(c, P->cls)));
     return dl;
 }
 
 /* Light NEE at a surface vertex x. */
-static vec3 nee_surface(const hz_scene *s, const path *P, const vertex *x, integ_counters *c) {
-    int li;
-    return direct_light(s, x, &P->st, P->r.time, P->sp, c, &li, 0);
+static vec3 nee_surface(const hz_scene *s, const path *P, const vertex *x, integ_counters *c, int *chosen) {
+    return direct_light(s, x, &P->st, P->r.time, P->sp, c, chosen, 0);
 }
 
 /* Phase-function continuation from volume v at p. 0 ends the path (roulette). */
@@ -588,7 +619,7 @@ static int continue_bsdf(const hz_scene *s, path *P, const surf_hit *h, const ma
     /* with light links the continuation counts no emitter: a specular event's direct
        light comes from here */
     if (P->prev_delta && s->any_links)
-        add(out, v3_mul(P->beta, direct_along(s, &P->st, P->r.o, P->r.d, P->r.time, g, c)), P->depth);
+        direct_along(s, &P->st, P->r.o, P->r.d, P->r.time, g, c, out, P->beta, P->depth);
     return 1;
 }
 
@@ -598,18 +629,34 @@ static int volume_vertex(const hz_scene *s, path *P, int vi, float t_vol, const 
                          integ_counters *c, integ_result *out) {
     const volume *v = &s->volumes[vi];
     vec3 p = ray_at(&P->r, t_vol);
-    if (P->depth == 0) {
+    if (P->depth == 0 && !P->seen0) {
         out->albedo = v->matte ? v3s(0) : v->albedo;
         out->depth = P->travelled + t_vol;
+        P->seen0 = 1;
     }
     /* a matte volume holds out: it absorbs, and adds no colour of its own */
     if (v->matte) return 0;
     if (v->emit.type != EMIT_NONE) hit_volume_emission(s, P, v, p, out);
-    if (P->depth >= s->render.max_depth) return 0;
-    P->beta = v3_mul(P->beta, v->albedo);
+    if (v->chroma) {
+        /* spectral tracking: scatter, or go on through the channels' null matter (same ray,
+           same class, no new vertex) */
+        int ev = spec_collide(v, p, P->r.time, rng_f(g), &P->beta);
+        if (ev < 0) return 0;
+        if (ev == 0) {
+            if (P->depth == 0) P->travelled += t_vol;
+            P->r.o = p;
+            return 1;
+        }
+        if (P->depth >= s->render.max_depth) return 0;
+    } else {
+        if (P->depth >= s->render.max_depth) return 0;
+        P->beta = v3_mul(P->beta, v->albedo);
+    }
     if (v3_is_zero(P->beta)) return 0;
     vertex x = {p, P->r.d, v, NULL, NULL};
-    add(out, v3_mul(P->beta, nee_volume(s, P, &x, eqs, t_vol, vds, c)), P->depth + 1);
+    int li; /* the light NEE chose, for its light group */
+    vec3 dl = nee_volume(s, P, &x, eqs, t_vol, vds, c, &li);
+    add_lit(out, v3_mul(P->beta, dl), P->depth + 1, light_at(s, li));
     P->prev_q = *eqs;
     P->prev_t = t_vol;
     P->prev_vds = vds;
@@ -624,7 +671,7 @@ static int volume_vertex(const hz_scene *s, path *P, int vi, float t_vol, const 
 static int surface_vertex(const hz_scene *s, path *P, const surf_hit *h, rng *g, integ_counters *c,
                           integ_result *out) {
     const material *m = &s->materials[h->material];
-    if (P->depth == 0) {
+    if (P->depth == 0 && !P->seen0) {
         out->albedo = m->type == MAT_DIELECTRIC ? v3s(1) : (m->type == MAT_MATTE ? v3s(0) : m->reflectance);
         out->depth = P->travelled + h->t;
     }
@@ -632,7 +679,9 @@ static int surface_vertex(const hz_scene *s, path *P, const surf_hit *h, rng *g,
     int vl_here = 0;
     if (!bsdf_is_delta(m)) {
         vertex x = {h->p, P->r.d, NULL, h, m};
-        add(out, v3_mul(P->beta, nee_surface(s, P, &x, c)), P->depth + 1);
+        int li;
+        vec3 dl = nee_surface(s, P, &x, c, &li);
+        add_lit(out, v3_mul(P->beta, dl), P->depth + 1, light_at(s, li));
         vl_here = s->nvlights > 0;
         if (vl_here) add(out, v3_mul(P->beta, direct_vlights(s, &x, &P->st, P->r.time, g, c)), P->depth + 1);
     }
@@ -658,6 +707,7 @@ void integ_radiance(const hz_scene *s, ray3 r, sampler *sp, integ_counters *c, i
     vec3 zero = v3s(0);
     out->radiance = out->emission = out->direct = out->indirect = out->albedo = zero;
     out->depth = 0;
+    for (int k = 0; k < s->render.nlightgroups; ++k) out->group[k] = zero;
     path P = {0};
     P.sp = sp;
     P.r = r;
@@ -672,19 +722,26 @@ void integ_radiance(const hz_scene *s, ray3 r, sampler *sp, integ_counters *c, i
         surf_hit h;
         int hs = s->surfaces && surf_intersect(s->surfaces, &P.r, 0.0f, INFINITY, 1u << P.cls, &h);
         float t_surf = hs ? h.t : INFINITY, t_light = t_surf, t_vol;
-        int light_hit_i = light_hit(s, &P.r, 0.0f, t_surf, &t_light);
+        int light_hit_i = light_hit_ray(s, &P.r, 0.0f, t_surf, P.cls == RAY_CAMERA, &t_light);
         float tmax = light_hit_i >= 0 ? t_light : t_surf;
         const aggregate *agg = astk_top(s, &P.st);
         int live = agg && P.depth < s->render.max_depth; /* single scattering can still follow */
-        if (vds && live) add(out, v3_mul(P.beta, vds_direct(s, agg, &P.st, &P.r, tmax, P.cls, g, c)), P.depth + 1);
+        int lc; /* the light a next-event estimate chose, for its light group */
+        if (vds && live) {
+            vec3 dv = vds_direct(s, agg, &P.st, &P.r, tmax, P.cls, g, c, &lc);
+            add_lit(out, v3_mul(P.beta, dv), P.depth + 1, light_at(s, lc));
+        }
         eq_seg eqs = {0}; /* this segment, for equiangular sampling */
         if (eq && live && !box_is_empty(agg->bounds)) {
             eqs = eq_segment(&P, agg, tmax);
-            if (eqs.on) add(out, v3_mul(P.beta, eq_direct(s, &eqs, &P.st, P.r.time, g, c)), P.depth + 1);
+            if (eqs.on) {
+                vec3 de = eq_direct(s, &eqs, &P.st, P.r.time, g, c, &lc);
+                add_lit(out, v3_mul(P.beta, de), P.depth + 1, light_at(s, lc));
+            }
         }
         int vi;
-        if (agg && trk_free_flight_u(s, agg, &P.r, tmax, P.cls, spl_1d(sp, SPL_FREE_FLIGHT), g, &c->trk, &t_vol,
-                                     &vi)) {
+        if (agg && trk_free_flight_u(s, agg, &P.r, tmax, P.cls, spl_1d(sp, SPL_FREE_FLIGHT), g, INTEG_PATH(c, P.cls),
+                                     &t_vol, &vi)) {
             if (!volume_vertex(s, &P, vi, t_vol, &eqs, vds, g, c, out)) break;
             continue;
         }
@@ -717,44 +774,56 @@ static int has_matte(const hz_scene *s, const aggregate *a) {
     return 0;
 }
 
-float integ_alpha(const hz_scene *s, ray3 r, rng *g, integ_counters *c) {
-    enter_scene(s, &r);
+float integ_alpha(const hz_scene *s, ray3 r, rng *g, integ_counters *c) { return integ_alpha_at(s, r, g, c, NULL); }
+
+float integ_alpha_at(const hz_scene *s, ray3 r, rng *g, integ_counters *c, float *event) {
+    float travelled = enter_scene(s, &r); /* for the event's distance (deep output) */
     agg_stack st0;
     astk_init(&st0);
     astk_walk w;
     astk_begin(&w, &st0, r, INFINITY);
     int ratio = s->render.alpha_estimator == ALPHA_RATIO;
     float T = 1.0f, am = 0.0f; /* ratio form: transmittance so far and the matte correction */
+    /* chromatic media: the ray follows one channel, drawn uniformly (spectral.h) */
+    int ch = s->any_chroma ? spec_pick_channel(rng_f(g)) : -1;
     surf_hit h;
     int hs;
     const aggregate *agg;
     while (astk_leg(s, &w, VIS_CAMERA, &h, &hs, &agg)) {
         float t_surf = hs ? h.t : INFINITY, t_light = t_surf;
-        int lh = light_hit(s, &w.r, 0.0f, t_surf, &t_light) >= 0;
+        int lh = light_hit_ray(s, &w.r, 0.0f, t_surf, 1, &t_light) >= 0; /* hidden lights: seen through */
         float tmax = lh ? t_light : t_surf;
         if (agg) {
             if (ratio) {
                 float Tp, amp;
-                if (s->render.transmittance == TRANS_MARCH && !has_matte(s, agg)) {
+                if (ch >= 0) {
+                    spec_alpha_ratio(s, agg, &w.r, tmax, ch, g, &c->trk[HZ_RAYS_ALPHA], &Tp, &amp);
+                } else if (s->render.transmittance == TRANS_MARCH && !has_matte(s, agg)) {
                     /* no holdout in it: α_m gains nothing, and T is a transmittance */
-                    Tp = trk_transmittance_march(s, agg, &w.r, tmax, RAY_CAMERA, -1, NULL, g, &c->trk);
+                    Tp = trk_transmittance_march(s, agg, &w.r, tmax, RAY_CAMERA, -1, NULL, g, &c->trk[HZ_RAYS_ALPHA]);
                     amp = 0;
                 } else {
-                    trk_alpha_ratio(s, agg, &w.r, tmax, g, &c->trk, &Tp, &amp);
+                    trk_alpha_ratio(s, agg, &w.r, tmax, g, &c->trk[HZ_RAYS_ALPHA], &Tp, &amp);
                 }
                 am += T * amp;
                 T *= Tp;
             } else {
                 float t;
                 int vol;
-                if (trk_free_flight(s, agg, &w.r, tmax, RAY_CAMERA, g, &c->trk, &t, &vol))
+                if (ch < 0 ? trk_free_flight(s, agg, &w.r, tmax, RAY_CAMERA, g, &c->trk[HZ_RAYS_ALPHA], &t, &vol)
+                           : spec_free_flight(s, agg, &w.r, tmax, RAY_CAMERA, ch, g, &c->trk[HZ_RAYS_ALPHA], &t, &vol)) {
+                    if (event) *event = travelled + t;
                     return s->volumes[vol].matte ? 0.0f : 1.0f;
+                }
             }
         }
+        if (event) *event = travelled + tmax; /* where an opaque return below ends the ray */
         if (lh) return ratio ? 1.0f - am : 1.0f; /* an emitter is opaque */
         if (!hs) return ratio ? 1.0f - T - am : 0.0f;
         if (s->materials[h.material].type == MAT_MATTE) return ratio ? 1.0f - am - T : 0.0f; /* held out: its share joins α_m */
+        vec3 o = w.r.o;
         if (astk_next(s, &w, &h) != ASTK_CROSSED) return ratio ? 1.0f - am : 1.0f; /* opaque, or the stack is full */
+        travelled += v3_len(v3_sub(w.r.o, o));
     }
     return ratio ? 1.0f - am : 1.0f;
 }

@@ -5,7 +5,7 @@
 
    Dimension allocation (docs/rendering.md). A slot is one 1D or 2D request; its dimension is
    its slot for the camera (bounce SPL_CAMERA), else 3 + 6·bounce + slot:
-       camera  0 pixel position (2D)   1 lens (2D, reserved: cameras are pinholes)   2 time
+       camera  0 pixel position (2D)   1 lens (2D, drawn only with depth of field)   2 time
        bounce  0 light choice          1 light sample (2D)   2 phase or BSDF direction (2D)
                3 BSDF lobe choice      4 first free-flight uniform   5 Russian roulette
    Bounce b is the path vertex that b scattering events precede: its ray's free flight, then

@@ -3,6 +3,7 @@
 #define HZ_SCENE_H
 
 #include <stdatomic.h>
+#include <stddef.h>
 #include <stdint.h>
 #include "haze/haze.h"
 #include "vec.h"
@@ -10,6 +11,8 @@
 #include "density.h"
 
 #define HZ_NAME_MAX 64
+#define HZ_LIGHTGROUPS_MAX 8   /* light groups with an AOV (render.aovs "lightgroup:NAME") */
+#define HZ_LIGHTGROUP_NAME 17  /* a group's name: up to 16 letters, digits or '_', and NUL */
 #define HZ_MAX_MOTION 16 /* motion samples per object */
 
 /* Ray classes, each walking its own node bounds. */
@@ -42,15 +45,20 @@ enum {
     AOV_EMISSION = 1u << 2,
     AOV_DIRECT = 1u << 3,
     AOV_INDIRECT = 1u << 4,
-    AOV_DENSITY_EVALS = 1u << 5
+    AOV_DENSITY_EVALS = 1u << 5,
+    AOV_SPP = 1u << 6 /* samples per pixel, from the film's counts (adaptive sampling) */
 };
 
 typedef struct octree_params {
-    float threshold; /* T in the split rule; default 1.442 */
-    int max_depth;   /* default 12 */
-    int space;       /* SPACE_WORLD or SPACE_CAMERA */
-    int time_spans;  /* 1: nodes record when they are occupied (default); 0: every node spans
-                        the whole shutter, kept for measurement (octree.time_spans) */
+    int automatic;    /* 1: the cost model decides splits (octree.threshold "auto", the default) */
+    float threshold;  /* else T in the rule (max − min)·diag·span > T (octree.threshold N) */
+    int max_depth;    /* default 12 */
+    size_t max_bytes; /* node and list budget; 0: oct_default_max_bytes() (octree.max_bytes) */
+    int space;        /* SPACE_WORLD or SPACE_CAMERA */
+    int time_spans;   /* 1: nodes record when they are occupied (default); 0: every node spans
+                         the whole shutter, kept for measurement (octree.time_spans) */
+    int coalesce;     /* 1: walks coalesce segments and stop descents (default); 0: every leaf
+                         its own segment, kept for measurement (octree.coalesce) */
 } octree_params;
 
 typedef struct render_params {
@@ -72,6 +80,16 @@ typedef struct render_params {
     int equiangular;             /* equiangular sampling toward sphere and quad lights (integrator.c) */
     int volume_sampling;         /* VSAMPLING_* (vds.c) */
     int vds_candidates;          /* candidates per ray of virtual-density-segment sampling (vds.c) */
+    double noise_target;         /* adaptive sampling: a pixel stops once the relative standard
+                                    error of its mean is at most this (film_converged); 0: off */
+    int min_spp;                 /* adaptive sampling: samples every pixel takes first */
+    int exr_type;                /* render.exr.type: FILM_EXR_FLOAT or FILM_EXR_HALF (film.h) */
+    int exr_compression;         /* render.exr.compression: FILM_ZIP, ... (film.h) */
+    int deep;                    /* render.deep: also a deep image (film.h, OUT.deep.exr) */
+    int deep_samples;            /* render.deep_samples: most deep samples (bins) a pixel keeps */
+    int nlightgroups;            /* light groups with an AOV, in render.aovs order */
+    char lightgroups[HZ_LIGHTGROUPS_MAX][HZ_LIGHTGROUP_NAME]; /* their names (AOV layer lightgroup_NAME) */
+    int lightgroup_aov[HZ_LIGHTGROUPS_MAX]; /* index in render.aovs of each (for messages) */
     int sampler;                 /* SAMPLER_* (sampler.h) */
     int transmittance;           /* TRANS_*: residual ratio tracking, or unbiased ray marching */
 } render_params;
@@ -83,10 +101,18 @@ typedef struct motion {
 } motion;
 
 enum { CAM_PERSPECTIVE = 0, CAM_ORTHOGRAPHIC = 1 };
+/* camera.sensor_fit: which side of the image the sensor's width (or height) spans, as
+   Blender's: auto (the width spans the longer side), horizontal, vertical */
+enum { FIT_AUTO = 0, FIT_HORIZONTAL = 1, FIT_VERTICAL = 2 };
 typedef struct camera {
     int type;
-    float fov;          /* vertical field of view, degrees (perspective) */
+    float fov;          /* vertical field of view, degrees (perspective, without focal_length) */
     float height;       /* world-space view height (orthographic) */
+    float focal_length; /* mm; > 0: the field of view follows from it and the sensor */
+    float sensor[2];    /* sensor width, height, mm */
+    int sensor_fit;     /* FIT_* */
+    float aperture;     /* lens radius, scene units; 0: a pinhole (no depth of field) */
+    float focus;        /* distance of the plane in focus along the view axis, scene units */
     motion xf;          /* camera-to-world */
     float shutter[2];   /* shutter open, close (shutter units) */
 } camera;
@@ -108,6 +134,9 @@ typedef struct light {
     int has_xf;
     float select;            /* probability that next-event estimation picks this light */
     struct env_map *env;     /* environment: the loaded map (light_prepare), or NULL */
+    int group;               /* light group with an AOV (render.lightgroups index), or -1 */
+    int camera_hidden;       /* "camera_visible": false: camera rays pass through it (alpha 0,
+                                black); it still lights the scene and shows in reflections */
 } light;
 
 enum { MAT_DIFFUSE = 0, MAT_DIELECTRIC, MAT_CONDUCTOR, MAT_MATTE };
@@ -147,8 +176,18 @@ typedef struct volume {
     char name[HZ_NAME_MAX];
     int aggregate;          /* index into scene aggregates */
     dens_field density;     /* local space */
-    float density_scale;    /* extinction = density · density_scale, 1/unit */
-    vec3 albedo;
+    float density_scale;    /* extinction = density · density_scale, 1/unit; chromatic: the
+                               channel maximum, scale · max_c(scattering_c·C_c + absorption_c)
+                               (vol_prepare_chroma), so every majorant bounds every channel */
+    vec3 albedo;            /* σs/σt per channel; chromatic: scattering/(scattering + absorption),
+                               for the albedo AOV only */
+    int chroma;             /* 1: scattering and absorption given (extinction differs by channel) */
+    vec3 scattering, absorption; /* chromatic: per unit density and density_scale as given, 1/unit */
+    float given_scale;      /* chromatic: density_scale as given */
+    vec3 scat_frac, abs_frac; /* chromatic: σs,c/σ̄ (before the colour grid) and σa,c/σ̄, σ̄ the
+                               extinction vol_extinction returns; grey: albedo and 1 − albedo */
+    char color_grid_name[HZ_NAME_MAX]; /* chromatic: vec3 grid multiplying scattering, "" none */
+    struct nvdb_grid *color_grid; /* that grid, opened from the density's file (api.c) */
     float anisotropy;       /* Henyey-Greenstein g in (-1, 1) */
     emission emit;
     vec3 emit_radiance;     /* EMIT_COLOR: color · scale (Le) */
@@ -172,6 +211,7 @@ static inline int vol_linked(const volume *v, int l) { return !v->linked || l < 
 struct hz_scene {
     char *path;             /* the scene file as given */
     char *dir;              /* its folder, for relative paths */
+    int frame;              /* the frame its paths' patterns were filled with; -1: none */
     render_params render;
     camera cam;
     int nlights; light *lights;
@@ -183,6 +223,7 @@ struct hz_scene {
     int nvolumes; volume *volumes;
     int any_links;                          /* some volume has a light list */
     int any_matte;                          /* some volume is matte */
+    int any_chroma;                         /* some volume is chromatic (spectral.h) */
     int nvlights; struct vl_table *vlights; /* volume lights: emissive volumes sampled by NEE (vlight.c) */
     struct surf_scene *surfaces;            /* Embree scene of the shapes, or NULL */
     struct film *film;
@@ -225,11 +266,15 @@ typedef struct scene_source {
                                    the functions of its "callback" density, or NULL */
     size_t ncallbacks;
     struct json_t **keep;       /* non-NULL: gets a new reference to the document read */
+    int has_frame;              /* 1: frame fills the frame patterns of its file paths (0: a
+                                   pattern is an error) */
+    int frame;                  /* that frame, 0 to HZ_MAX_FRAME */
 } scene_source;
 /* Parses and validates a scene from src into s (zeroed by the caller), as scene_load_json. */
 hz_status scene_load_source(hz_scene *s, const scene_source *src, hz_error *err);
 /* Reads only the render, camera and lights of a document into s (zeroed by the caller), as a
-   whole load reads them; messages name `name`; s->dir must be set (relative paths). */
+   whole load reads them; messages name `name`; s->dir must be set (relative paths), and
+   s->frame (the frame that fills file patterns, -1 none). */
 hz_status scene_load_view(hz_scene *s, const struct json_t *root, const char *name, hz_error *err);
 /* Applies CLI overrides after loading. */
 hz_status scene_apply_overrides(hz_scene *s, const hz_overrides *ov, hz_error *err);

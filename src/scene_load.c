@@ -1,5 +1,6 @@
 /* scene_load: reads a haze-1 scene file (jansson), validates every key against
    docs/scene-format.md and fills the in-memory scene; also CLI overrides and scene freeing. */
+#include <ctype.h>
 #include <errno.h>
 #include <float.h>
 #include <limits.h>
@@ -16,6 +17,7 @@
 #include "mem.h"
 #include "scene.h"
 #include "accel.h"
+#include "camera.h"
 #include "film.h"
 #include "sampler.h"
 
@@ -37,6 +39,8 @@ typedef struct ctx {
     size_t len;
     const scene_source *src; /* where the scene comes from (its density callbacks) */
     size_t volume;     /* index of the volume being read */
+    int frame;         /* fills the frame patterns of paths; -1: none given */
+    int framed;        /* the last path resolved was a pattern, filled for frame */
 } ctx;
 
 #define TRY(expr)                           \
@@ -370,10 +374,19 @@ static hz_status get_box(ctx *c, const json_t *o, const char *key, box3 *out) {
    Files named by the scene
    --------------------------------------------------------------------------------------- */
 
-/* rel resolved against the scene's folder (absolute paths stay as they are). */
+/* rel resolved against the scene's folder (absolute paths stay as they are), its frame
+   pattern, if it holds one, filled for the frame being loaded. */
 static hz_status resolve(ctx *c, const char *rel, char **out) {
     const char *dir = c->s->dir;
-    char *p;
+    char *p, *filled = NULL;
+    c->framed = 0;
+    if (hz_frame_conversions(rel) > 0) {
+        if (c->frame < 0)
+            return bad(c, "\"%s\" is a frame pattern: render the sequence with haze render --frames A:B", rel);
+        if (!(filled = hz_frame_fill(rel, c->frame))) return nomem(c);
+        rel = filled;
+        c->framed = 1;
+    }
     if (rel[0] == '/' || !strcmp(dir, ".")) {
         p = mem_strdup(rel);
     } else {
@@ -385,6 +398,7 @@ static hz_status resolve(ctx *c, const char *rel, char **out) {
             memcpy(p + a, rel, b + 1);
         }
     }
+    free(filled); /* hz_frame_fill's */
     if (!p) return nomem(c);
     *out = p;
     return HZ_OK;
@@ -393,10 +407,13 @@ static hz_status resolve(ctx *c, const char *rel, char **out) {
 /* The file must exist, be a regular file (not a folder) and open for reading. */
 static hz_status check_readable(ctx *c, const char *path, struct stat *st_out) {
     struct stat st;
-    if (stat(path, &st) != 0) return bad(c, "cannot read \"%s\": %s", path, strerror(errno));
-    if (S_ISDIR(st.st_mode)) return bad(c, "cannot read \"%s\": %s", path, strerror(EISDIR));
+    /* a sequence's missing file says which frame wanted it */
+    char fr[32] = "";
+    if (c->framed) snprintf(fr, sizeof fr, "frame %d: ", c->frame);
+    if (stat(path, &st) != 0) return bad(c, "%scannot read \"%s\": %s", fr, path, strerror(errno));
+    if (S_ISDIR(st.st_mode)) return bad(c, "%scannot read \"%s\": %s", fr, path, strerror(EISDIR));
     FILE *f = fopen(path, "rb");
-    if (!f) return bad(c, "cannot read \"%s\": %s", path, strerror(errno));
+    if (!f) return bad(c, "%scannot read \"%s\": %s", fr, path, strerror(errno));
     fclose(f);
     if (st_out) *st_out = st;
     return HZ_OK;
@@ -407,7 +424,7 @@ static hz_status get_file(ctx *c, const json_t *o, const char *key, int required
     const char *rel;
     TRY(get_string(c, o, key, required, 0, NULL, &rel));
     if (!rel) return HZ_OK;
-    TRY(resolve(c, rel, out));
+    IN_KEY(c, key, resolve(c, rel, out));
     IN_KEY(c, key, check_readable(c, *out, NULL));
     return HZ_OK;
 }
@@ -570,23 +587,68 @@ static const char *const SPACE_NAMES[] = {"world", "camera"};
 
 /* An octree object over base: each key present overrides base's. */
 static hz_status read_octree(ctx *c, const json_t *v, octree_params *p) {
-    static const char *const keys[] = {"threshold", "max_depth", "space", "time_spans", NULL};
+    static const char *const keys[] = {"threshold", "max_depth", "max_bytes", "space", "time_spans", "coalesce", NULL};
     TRY(check_object(c, v, keys, ""));
-    TRY(get_float(c, v, "threshold", OPT, p->threshold, POSITIVE, &p->threshold));
+    /* "auto": the cost model (docs/scene-format-extensions.md); a number: the rule with that T */
+    json_t *th;
+    TRY(field(c, v, "threshold", OPT, &th));
+    if (th && json_is_string(th)) {
+        if (strcmp(json_string_value(th), "auto") != 0) {
+            enter_key(c, "threshold");
+            return bad(c, "expected \"auto\" or a number > 0, got \"%s\"", json_string_value(th));
+        }
+        p->automatic = 1;
+    } else if (th) {
+        TRY(get_float(c, v, "threshold", OPT, p->threshold, POSITIVE, &p->threshold));
+        p->automatic = 0;
+    }
     TRY(get_int(c, v, "max_depth", p->max_depth, 0, 20, &p->max_depth));
+    long long mb;
+    TRY(get_ll(c, v, "max_bytes", (long long)p->max_bytes, 1, (long long)1 << 50, &mb));
+    p->max_bytes = (size_t)mb;
+    TRY(get_bool(c, v, "coalesce", p->coalesce, &p->coalesce)); /* docs/scene-format-extensions.md */
     TRY(get_enum(c, v, "space", OPT, p->space, SPACE_NAMES, 2, "camera, world", &p->space));
     TRY(get_bool(c, v, "time_spans", p->time_spans, &p->time_spans)); /* docs/scene-format-extensions.md */
     return HZ_OK;
 }
 
-static hz_status read_aovs(ctx *c, const json_t *v, unsigned *out) {
-    static const char *const names[] = {"albedo", "depth", "emission", "direct", "indirect", "density_evals"};
-    static const char expected[] = "albedo, density_evals, depth, direct, emission, indirect";
+/* A light group's name (render.aovs "lightgroup:NAME", a light's "group"): it names an EXR
+   layer, so letters, digits and '_' only. */
+static hz_status check_group_name(ctx *c, const char *name) {
+    size_t n = strlen(name);
+    if (n == 0 || n >= HZ_LIGHTGROUP_NAME) return bad(c, "a light group's name has 1 to %d characters, got \"%s\"", HZ_LIGHTGROUP_NAME - 1, name);
+    for (size_t i = 0; i < n; ++i)
+        if (!isalnum((unsigned char)name[i]) && name[i] != '_')
+            return bad(c, "a light group's name has letters, digits and '_' only, got \"%s\"", name);
+    return HZ_OK;
+}
+
+/* One "lightgroup:NAME" AOV (docs/scene-format-extensions.md): the group joins the table. */
+static hz_status read_lightgroup_aov(ctx *c, const char *name, int index, render_params *r) {
+    TRY(check_group_name(c, name));
+    for (int g = 0; g < r->nlightgroups; ++g)
+        if (!strcmp(r->lightgroups[g], name)) return bad(c, "AOV \"lightgroup:%s\" is listed twice", name);
+    if (r->nlightgroups >= HZ_LIGHTGROUPS_MAX) return bad(c, "at most %d light groups", HZ_LIGHTGROUPS_MAX);
+    snprintf(r->lightgroups[r->nlightgroups], HZ_LIGHTGROUP_NAME, "%s", name);
+    r->lightgroup_aov[r->nlightgroups++] = index;
+    return HZ_OK;
+}
+
+static hz_status read_aovs(ctx *c, const json_t *v, render_params *r) {
+    static const char *const names[] = {"albedo", "depth", "emission", "direct", "indirect", "density_evals", "spp"};
+    static const char expected[] = "albedo, density_evals, depth, direct, emission, indirect, spp, lightgroup:NAME";
     if (!json_is_array(v)) return bad(c, "expected an array of AOV names, got %s", kind(v));
+    unsigned *out = &r->aovs;
     *out = 0;
+    r->nlightgroups = 0;
     for (size_t i = 0; i < json_array_size(v); ++i) {
+        const char *str = json_string_value(json_array_get(v, i));
+        if (str && !strncmp(str, "lightgroup:", 11)) {
+            IN_INDEX(c, i, read_lightgroup_aov(c, str + 11, (int)i, r));
+            continue;
+        }
         int a = 0;
-        IN_INDEX(c, i, read_enum(c, json_array_get(v, i), "AOV", names, 6, expected, &a));
+        IN_INDEX(c, i, read_enum(c, json_array_get(v, i), "AOV", names, 7, expected, &a));
         if (*out & (1u << a)) {
             enter_index(c, i);
             return bad(c, "AOV \"%s\" is listed twice", names[a]);
@@ -596,11 +658,37 @@ static hz_status read_aovs(ctx *c, const json_t *v, unsigned *out) {
     return HZ_OK;
 }
 
+/* render.exr (docs/scene-format-extensions.md): the EXR's pixel type and compression */
+static hz_status read_exr_options(ctx *c, const json_t *v, render_params *r) {
+    static const char *const keys[] = {"type", "compression", NULL};
+    static const char *const types[] = {"float", "half"}; /* FILM_EXR_* */
+    TRY(check_object(c, v, keys, ""));
+    TRY(get_enum(c, v, "type", OPT, FILM_EXR_FLOAT, types, 2, "float, half", &r->exr_type));
+    TRY(get_enum(c, v, "compression", OPT, FILM_ZIP, film_compression_names, FILM_COMPRESSIONS,
+                 "b44, b44a, dwaa, dwab, none, piz, pxr24, rle, zip, zips", &r->exr_compression));
+    char version[32];
+    if (!film_compression_available(r->exr_compression, version)) {
+        enter_key(c, "compression");
+        return fail(c, HZ_ERR_UNSUPPORTED, "\"%s\" is not available: this OpenEXRCore (%s) writes no DWA (3.1.10 and later do)",
+                    film_compression_names[r->exr_compression], version);
+    }
+    /* B44 packs half channels only; OpenEXRCore 3.1.5's B44 files without a half colour
+       channel read back wrong in the C++ library (OpenImageIO, Nuke) */
+    if ((r->exr_compression == FILM_B44 || r->exr_compression == FILM_B44A) && r->exr_type != FILM_EXR_HALF) {
+        enter_key(c, "compression");
+        return bad(c, "\"%s\" compresses half channels only: give render.exr.type \"half\"",
+                   film_compression_names[r->exr_compression]);
+    }
+    return HZ_OK;
+}
+
 static hz_status read_render(ctx *c, const json_t *o) {
     static const char *const keys[] = {"width", "height", "spp", "max_depth", "seed", "threads", "output", "alpha",
                                        "alpha_estimator", "accel", "grid_resolution", "octree", "aovs",
                                        "light_sampling", "volume_light_sampling", "volume_light_resolution",
-                                       "equiangular", "volume_sampling", "vds_candidates", "sampler", "transmittance", NULL};
+                                       "equiangular", "volume_sampling", "vds_candidates", "noise_target",
+                                       "min_spp", "exr", "deep", "deep_samples", "sampler",
+                                       "transmittance", NULL};
     static const char *const estimators[] = {"delta", "ratio"};
     static const char *const samplings[] = {"mis", "light", "phase"};
     static const char *const vsamplings[] = {"collision", "nee", "visibility"}; /* VLIGHTS_* (vlight.h) */
@@ -618,7 +706,7 @@ static hz_status read_render(ctx *c, const json_t *o) {
     r->seed = (uint64_t)seed;
     TRY(get_int(c, o, "threads", 0, 0, 4096, &r->threads));
     TRY(get_string(c, o, "output", OPT, 0, "out.exr", &output));
-    TRY(resolve(c, output, &r->output));
+    IN_KEY(c, "output", resolve(c, output, &r->output));
     TRY(get_bool(c, o, "alpha", 1, &r->alpha));
     TRY(get_enum(c, o, "alpha_estimator", OPT, ALPHA_DELTA, estimators, 2, "delta, ratio", &r->alpha_estimator));
     TRY(get_enum(c, o, "accel", OPT, ACCEL_OCTREE, accels, 3, "grid, none, octree", &r->accel));
@@ -637,16 +725,42 @@ static hz_status read_render(ctx *c, const json_t *o) {
     static const char *const transmittances[] = {"ratio", "march"};    /* TRANS_* */
     TRY(get_enum(c, o, "sampler", OPT, SAMPLER_SOBOL, samplers, 2, "independent, sobol", &r->sampler));
     TRY(get_enum(c, o, "transmittance", OPT, TRANS_RATIO, transmittances, 2, "march, ratio", &r->transmittance));
+    r->octree.automatic = 1;
+    /* adaptive sampling (render.c, film_converged; docs/rendering.md) */
+    float target;
+    TRY(get_float(c, o, "noise_target", OPT, 0, (frange){0, 1, 0, 0}, &target));
+    r->noise_target = target;
+    TRY(get_int(c, o, "min_spp", 16, 1, INT_MAX, &r->min_spp));
+    r->exr_type = FILM_EXR_FLOAT;
+    r->exr_compression = FILM_ZIP;
+    json_t *ex;
+    TRY(field(c, o, "exr", OPT, &ex));
+    if (ex) IN_KEY(c, "exr", read_exr_options(c, ex, r));
+    /* deep output (film.h, docs/scene-format-extensions.md): it bins each sample by where
+       its alpha pass ended, which takes the alpha pass with delta tracking */
+    TRY(get_bool(c, o, "deep", 0, &r->deep));
+    TRY(get_int(c, o, "deep_samples", 8, 1, FILM_DEEP_MAX, &r->deep_samples));
+    if (r->deep && !r->alpha) {
+        enter_key(c, "deep");
+        return bad(c, "a deep image needs the alpha pass (render.alpha true)");
+    }
+    if (r->deep && r->alpha_estimator != ALPHA_DELTA) {
+        enter_key(c, "deep");
+        return bad(c, "a deep image needs alpha_estimator \"delta\" (each sample's alpha ends at one depth)");
+    }
     r->octree.threshold = 1.442f;
     r->octree.max_depth = 12;
+    r->octree.max_bytes = 0;
+    r->octree.coalesce = 1;
     r->octree.space = SPACE_WORLD;
     r->octree.time_spans = 1;
     json_t *v;
     TRY(field(c, o, "octree", OPT, &v));
     if (v) IN_KEY(c, "octree", read_octree(c, v, &r->octree));
     r->aovs = 0;
+    r->nlightgroups = 0;
     TRY(field(c, o, "aovs", OPT, &v));
-    if (v) IN_KEY(c, "aovs", read_aovs(c, v, &r->aovs));
+    if (v) IN_KEY(c, "aovs", read_aovs(c, v, r));
     return HZ_OK;
 }
 
@@ -660,9 +774,60 @@ static hz_status read_shutter(ctx *c, const json_t *v, float sh[2]) {
     return HZ_OK;
 }
 
+/* A perspective camera's lens keys (docs/scene-format-extensions.md): focal_length and the
+   sensor instead of fov; depth of field by fstop or aperture_radius with focus_distance. */
+static hz_status read_lens(ctx *c, const json_t *o, camera *cam) {
+    static const char *const fits[] = {"auto", "horizontal", "vertical"};
+    json_t *fov, *focal, *fstop, *radius, *focus;
+    TRY(field(c, o, "fov", OPT, &fov));
+    TRY(field(c, o, "focal_length", OPT, &focal));
+    TRY(field(c, o, "fstop", OPT, &fstop));
+    TRY(field(c, o, "aperture_radius", OPT, &radius));
+    TRY(field(c, o, "focus_distance", OPT, &focus));
+    if (fov && focal) return bad(c, "give fov or focal_length, not both");
+    if (fstop && radius) return bad(c, "give fstop or aperture_radius, not both");
+    if (!focal) {
+        static const char *const sensor_keys[] = {"sensor_width", "sensor_height", "sensor_fit", NULL};
+        for (const char *const *k = sensor_keys; *k; ++k)
+            if (json_object_get(o, *k)) {
+                enter_key(c, *k);
+                return bad(c, "applies with focal_length only");
+            }
+    }
+    if (fstop && !focal) {
+        enter_key(c, "fstop");
+        return bad(c, "needs focal_length (or give aperture_radius in scene units)");
+    }
+    TRY(get_float(c, o, "fov", OPT, 40, (frange){0, 180, 1, 1}, &cam->fov));
+    TRY(get_float(c, o, "focal_length", OPT, 0, POSITIVE, &cam->focal_length));
+    TRY(get_float(c, o, "sensor_width", OPT, 36, POSITIVE, &cam->sensor[0]));
+    TRY(get_float(c, o, "sensor_height", OPT, 24, POSITIVE, &cam->sensor[1]));
+    TRY(get_enum(c, o, "sensor_fit", OPT, FIT_AUTO, fits, 3, "auto, horizontal, vertical", &cam->sensor_fit));
+    float n = 0;
+    TRY(get_float(c, o, "fstop", OPT, 0, POSITIVE, &n));
+    TRY(get_float(c, o, "aperture_radius", OPT, 0, NONNEG, &cam->aperture));
+    /* f/N is the aperture's diameter in mm; scene units are metres (as Blender's) */
+    if (n > 0) cam->aperture = cam->focal_length / (2.0f * n) / 1000.0f;
+    TRY(get_float(c, o, "focus_distance", OPT, 0, POSITIVE, &cam->focus));
+    if (cam->aperture > 0 && !focus) return bad(c, "depth of field (%s) needs focus_distance", fstop ? "fstop" : "aperture_radius");
+    if (focal) {
+        /* the view must stay narrower than 180 degrees, as fov is */
+        camera probe = *cam;
+        float tx, ty;
+        cam_tan_half(&probe, 1, 1, &tx, &ty);
+        if (!isfinite(tx) || !isfinite(ty)) {
+            enter_key(c, "focal_length");
+            return bad(c, "too short for the sensor (the view would be 180 degrees)");
+        }
+    }
+    return HZ_OK;
+}
+
 static hz_status read_camera(ctx *c, const json_t *o) {
     static const char *const types[] = {"perspective", "orthographic"};
-    static const char *const persp_keys[] = {"type", "fov", "transform", "motion", "shutter", NULL};
+    static const char *const persp_keys[] = {"type", "fov", "transform", "motion", "shutter", "focal_length",
+                                             "sensor_width", "sensor_height", "sensor_fit", "fstop", "aperture_radius",
+                                             "focus_distance", NULL};
     static const char *const ortho_keys[] = {"type", "height", "transform", "motion", "shutter", NULL};
     camera *cam = &c->s->cam;
     TRY(expect_object(c, o));
@@ -671,7 +836,8 @@ static hz_status read_camera(ctx *c, const json_t *o) {
         TRY(check_keys(c, o, persp_keys, " for a perspective camera"));
     else
         TRY(check_keys(c, o, ortho_keys, " for an orthographic camera"));
-    TRY(get_float(c, o, "fov", OPT, 40, (frange){0, 180, 1, 1}, &cam->fov));
+    if (cam->type == CAM_PERSPECTIVE) TRY(read_lens(c, o, cam));
+    else cam->fov = 40;
     TRY(get_float(c, o, "height", OPT, 2, POSITIVE, &cam->height));
     TRY(get_placement(c, o, &cam->xf));
     json_t *v;
@@ -688,11 +854,11 @@ static hz_status read_camera(ctx *c, const json_t *o) {
 
 static hz_status read_light(ctx *c, const json_t *o, light *l) {
     static const char *const types[] = {"distant", "sphere", "quad", "environment"};
-    static const char *const keys[][8] = {
-        {"type", "name", "direction", "irradiance", "angle", NULL},
-        {"type", "name", "center", "radius", "radiance", NULL},
-        {"type", "name", "corner", "edge_u", "edge_v", "radiance", NULL},
-        {"type", "name", "radiance", "map", "scale", "transform", NULL},
+    static const char *const keys[][9] = {
+        {"type", "name", "direction", "irradiance", "angle", "group", "camera_visible", NULL},
+        {"type", "name", "center", "radius", "radiance", "group", "camera_visible", NULL},
+        {"type", "name", "corner", "edge_u", "edge_v", "radiance", "group", "camera_visible", NULL},
+        {"type", "name", "radiance", "map", "scale", "transform", "group", "camera_visible", NULL},
     };
     static const char *const what[] = {" for a distant light", " for a sphere light", " for a quad light",
                                        " for an environment light"};
@@ -703,6 +869,19 @@ static hz_status read_light(ctx *c, const json_t *o, light *l) {
     const char *name;
     TRY(get_string(c, o, "name", OPT, 0, "", &name));
     IN_KEY(c, "name", copy_name(c, l->name, name));
+    /* light groups and camera visibility (docs/scene-format-extensions.md): a group no AOV
+       asks for is valid and unused */
+    const char *group;
+    TRY(get_string(c, o, "group", OPT, 0, "", &group));
+    l->group = -1;
+    if (group[0]) {
+        IN_KEY(c, "group", check_group_name(c, group));
+        for (int g = 0; g < c->s->render.nlightgroups; ++g)
+            if (!strcmp(c->s->render.lightgroups[g], group)) l->group = g;
+    }
+    int visible;
+    TRY(get_bool(c, o, "camera_visible", 1, &visible));
+    l->camera_hidden = !visible;
     l->scale = 1;
     l->xf = xf_identity();
     switch (l->type) {
@@ -1051,7 +1230,7 @@ static hz_status read_dense(ctx *c, const json_t *o, dens_field *f) {
     } else {
         const char *rel;
         TRY(get_string(c, o, "file", REQ, 0, NULL, &rel));
-        TRY(resolve(c, rel, &f->file));
+        IN_KEY(c, "file", resolve(c, rel, &f->file));
         IN_KEY(c, "file", read_raw(c, f, (size_t)cells));
     }
     return HZ_OK;
@@ -1228,10 +1407,49 @@ static hz_status read_volume_lights(ctx *c, const json_t *a, volume *v) {
     return HZ_OK;
 }
 
+/* albedo (one extinction, split per channel), or scattering and absorption (an extinction per
+   channel, docs/scene-format-extensions.md), and the colour grid that multiplies scattering. */
+static hz_status read_coefficients(ctx *c, const json_t *o, volume *v) {
+    json_t *albedo, *scat, *absorb, *grid;
+    TRY(field(c, o, "albedo", OPT, &albedo));
+    TRY(field(c, o, "scattering", OPT, &scat));
+    TRY(field(c, o, "absorption", OPT, &absorb));
+    TRY(field(c, o, "color_grid", OPT, &grid));
+    if (albedo && (scat || absorb)) {
+        enter_key(c, scat ? "scattering" : "absorption");
+        return bad(c, "give albedo, or scattering and absorption, not both");
+    }
+    TRY(get_rgb(c, o, "albedo", v3s(0.9f), 1, &v->albedo));
+    v->chroma = scat || absorb;
+    if (!v->chroma) {
+        if (grid) {
+            enter_key(c, "color_grid");
+            return bad(c, "a colour grid multiplies scattering: give scattering (and absorption) instead of albedo");
+        }
+        return HZ_OK;
+    }
+    TRY(get_rgb(c, o, "scattering", v3s(0), 0, &v->scattering));
+    TRY(get_rgb(c, o, "absorption", v3s(0), 0, &v->absorption));
+    vec3 k = v3_add(v->scattering, v->absorption);
+    v->albedo = v3(k.x > 0 ? v->scattering.x / k.x : 0, k.y > 0 ? v->scattering.y / k.y : 0,
+                   k.z > 0 ? v->scattering.z / k.z : 0);
+    if (grid) {
+        const char *name;
+        TRY(get_string(c, o, "color_grid", REQ, 0, NULL, &name));
+        if (!dens_is_grid(&v->density)) {
+            enter_key(c, "color_grid");
+            return bad(c, "a colour grid comes from the density's file: the density must be of type nanovdb or openvdb");
+        }
+        IN_KEY(c, "color_grid", copy_name(c, v->color_grid_name, name));
+    }
+    return HZ_OK;
+}
+
 static hz_status read_volume(ctx *c, const json_t *o, volume *v) {
     static const char *const keys[] = {"name",       "aggregate", "density",   "density_scale", "albedo",
                                        "anisotropy", "emission",  "transform", "motion",        "visibility",
-                                       "matte",      "lights",    NULL};
+                                       "matte",      "lights",    "scattering", "absorption",   "color_grid",
+                                       NULL};
     hz_scene *s = c->s;
     v->nlights = -1;
     TRY(check_object(c, o, keys, ""));
@@ -1248,7 +1466,7 @@ static hz_status read_volume(ctx *c, const json_t *o, volume *v) {
     TRY(field(c, o, "density", REQ, &d));
     IN_KEY(c, "density", read_density(c, d, &v->density));
     TRY(get_float(c, o, "density_scale", OPT, 1, NONNEG, &v->density_scale));
-    TRY(get_rgb(c, o, "albedo", v3s(0.9f), 1, &v->albedo));
+    TRY(read_coefficients(c, o, v));
     TRY(get_float(c, o, "anisotropy", OPT, 0, (frange){-1, 1, 1, 1}, &v->anisotropy));
     TRY(field(c, o, "emission", OPT, &e));
     v->emit.type = EMIT_NONE;
@@ -1258,6 +1476,10 @@ static hz_status read_volume(ctx *c, const json_t *o, volume *v) {
     xf_inverse(v->to_world, &v->to_local); /* get_placement checked it is invertible */
     TRY(get_visibility(c, o, &v->visibility));
     TRY(get_bool(c, o, "matte", 0, &v->matte));
+    if (v->matte && v->chroma) {
+        enter_key(c, "matte");
+        return bad(c, "a matte volume holds out with one extinction: give it albedo, not scattering and absorption");
+    }
     TRY(field(c, o, "lights", OPT, &l));
     if (l) IN_KEY(c, "lights", read_volume_lights(c, l, v));
     return HZ_OK;
@@ -1283,6 +1505,21 @@ static hz_status read_volumes(ctx *c, const json_t *v) {
    The scene
    --------------------------------------------------------------------------------------- */
 
+/* Every "lightgroup:NAME" AOV names a group some light is in (else it is a typo). */
+static hz_status check_lightgroups(ctx *c) {
+    const hz_scene *s = c->s;
+    for (int g = 0; g < s->render.nlightgroups; ++g) {
+        int used = 0;
+        for (int i = 0; i < s->nlights; ++i) used |= s->lights[i].group == g;
+        if (used) continue;
+        enter_key(c, "render");
+        enter_key(c, "aovs");
+        enter_index(c, (size_t)s->render.lightgroup_aov[g]);
+        return bad(c, "no light has \"group\": \"%s\"", s->render.lightgroups[g]);
+    }
+    return HZ_OK;
+}
+
 static hz_status read_scene(ctx *c, const json_t *root) {
     static const char *const keys[] = {"format", "render", "camera", "lights", "materials",
                                        "shapes", "aggregates", "volumes", NULL};
@@ -1302,6 +1539,7 @@ static hz_status read_scene(ctx *c, const json_t *root) {
     IN_KEY(c, "camera", read_camera(c, v));
     TRY(field(c, root, "lights", OPT, &v));
     if (v) IN_KEY(c, "lights", read_lights(c, v));
+    TRY(check_lightgroups(c));
     TRY(field(c, root, "aggregates", OPT, &v));
     IN_KEY(c, "aggregates", read_aggregates(c, v));
     TRY(field(c, root, "materials", OPT, &v));
@@ -1389,6 +1627,7 @@ hz_status scene_load_source(hz_scene *s, const scene_source *src, hz_error *err)
     c.s = s;
     c.err = err;
     c.src = src;
+    c.frame = src->has_frame ? src->frame : -1;
     hz_status st;
     if (src->path) {
         c.file = src->path;
@@ -1399,6 +1638,7 @@ hz_status scene_load_source(hz_scene *s, const scene_source *src, hz_error *err)
         if (st == HZ_OK) st = src->text ? load_text(&c, src->text) : read_root(&c, (json_t *)src->root);
     }
     if (st != HZ_OK) scene_free_contents(s);
+    else s->frame = c.frame;
     return st;
 }
 
@@ -1418,6 +1658,7 @@ hz_status scene_load_view(hz_scene *s, const json_t *root, const char *name, hz_
     c.err = err;
     c.src = &src;
     c.file = name;
+    c.frame = s->frame; /* the loaded scene's, which the caller copies in */
     json_t *v;
     /* as read_scene reads them, in its order */
     TRY(field(&c, root, "render", OPT, &v));

@@ -61,6 +61,15 @@ typedef struct estimator {
 
 /* ---------------------------------------------------------------- the tracker */
 
+/* The walk's counters when it ends (stopped: what track() returns): the octree descents of
+   every tracking walk, and free flight's own density evaluations (VDS's segment walk counts
+   neither, as before there was one tracker). */
+TRK_INLINE int finish(const estimator *e, const walker *w, trk_counters *c, uint64_t evals0, int stopped) {
+    if (e->kind == EST_FREE_FLIGHT) c->ff_evals += c->density_evals - evals0;
+    if (e->kind != EST_SEGMENTS) c->descents += walk_descents(w);
+    return stopped;
+}
+
 /* Walks r over (0, tmax) through aggregate a for e's ray class and spends one exponential
    optical depth across the segments at the rate each segment's estimator asks for
    (τ −= rate·length on each segment it outlives): the exponential is memoryless, so this is
@@ -78,6 +87,7 @@ TRK_INLINE int track(const aggregate *a, float tmax, rng *g, trk_counters *c, es
     walk_begin(&w, a, r, 0.0f, tmax, e->cls);
     seg sg;
     float tau = e->kind == EST_SEGMENTS ? 0.0f : e->u0 >= 0 ? -logf(1.0f - e->u0) : exp_depth(g);
+    const uint64_t evals0 = c->density_evals;
     while (walk_next(&w, &sg)) {
         ++c->segments;
         if (!(sg.maj > 0)) continue;
@@ -89,13 +99,13 @@ TRK_INLINE int track(const aggregate *a, float tmax, rng *g, trk_counters *c, es
                σ − σ_min by collisions (plain ratio tracking where the minorant is 0) */
             float minor = sg.min > 0 && !e->links ? sg.min : 0.0f;
             e->minor = minor;
-            e->T *= expf(-minor * (sg.t1 - sg.t0));
+            if (minor > 0) e->T *= expf(-minor * (sg.t1 - sg.t0)); /* most segments have none: no expf */
             float res = sg.maj - minor;
             rate = res > 1e-6f * sg.maj ? res : 0.0f;
             break;
         }
         case EST_SEGMENTS:
-            if (e->on_segment(e->user, &sg)) return 1;
+            if (e->on_segment(e->user, &sg)) return finish(e, &w, c, evals0, 1);
             continue;
         default: rate = sg.maj; break;
         }
@@ -126,7 +136,7 @@ TRK_INLINE int track(const aggregate *a, float tmax, rng *g, trk_counters *c, es
                             ++c->real_collisions;
                             e->t_hit = t;
                             e->vol_hit = (int)sg.vols[i];
-                            return 1;
+                            return finish(e, &w, c, evals0, 1);
                         }
                     }
                     ++c->null_collisions;
@@ -135,7 +145,7 @@ TRK_INLINE int track(const aggregate *a, float tmax, rng *g, trk_counters *c, es
                 case EST_RATIO: {
                     float sigma = extinction(s, &sg, ray_at(r, t), e->cls, e->light, c);
                     e->T *= 1.0f - (sigma - e->minor) / rate;
-                    ++c->null_collisions;
+                    ++c->ratio_steps;
                     break;
                 }
                 case EST_ALPHA_RATIO: {
@@ -148,7 +158,7 @@ TRK_INLINE int track(const aggregate *a, float tmax, rng *g, trk_counters *c, es
                         sigma += x;
                         if (v->matte) sigma_m += x;
                     }
-                    ++c->null_collisions;
+                    ++c->ratio_steps;
                     e->am += sigma_m / sg.maj * e->T;
                     e->T *= 1.0f - sigma / sg.maj;
                     break;
@@ -162,12 +172,12 @@ TRK_INLINE int track(const aggregate *a, float tmax, rng *g, trk_counters *c, es
         if (e->kind == EST_RATIO && e->T < 0.05f) {
             if (!(e->T > 0) || rng_f(g) < 0.5f) {
                 e->T = 0.0f;
-                return 1;
+                return finish(e, &w, c, evals0, 1);
             }
             e->T *= 2.0f;
         }
     }
-    return 0;
+    return finish(e, &w, c, evals0, 0);
 }
 
 /* ---------------------------------------------------------------- the estimators */
@@ -271,7 +281,7 @@ static double comb(const hz_scene *s, const march_buf *b, const ray3 *r, int N, 
         float t = sg->t0 + (float)((m - m0) / b->rate[k]);
         t = fminf(fmaxf(t, sg->t0), sg->t1);
         sum += (trk_extinction(s, sg, ray_at(r, t), cls, light, c) - b->minor[k]) / b->rate[k];
-        ++c->null_collisions;
+        ++c->ratio_steps; /* a comb point: neither real nor null (statistics) */
     }
     return sum;
 }
@@ -292,7 +302,7 @@ static float pooled_ratio(const hz_scene *s, const march_buf *b, const ray3 *r, 
             t += tau / rate;
             tau = exp_depth(g);
             T *= 1.0f - (trk_extinction(s, sg, ray_at(r, t), cls, light, c) - b->minor[k]) / rate;
-            ++c->null_collisions;
+            ++c->ratio_steps;
         }
     }
     return T;
@@ -356,9 +366,14 @@ float trk_transmittance_march(const hz_scene *s, const aggregate *a, const ray3 
         b.R = b.tau_min = 0;
         /* roulette as trk_transmittance_with, on |T| (the series may go negative) */
         if (fabsf(T) < 0.05f) {
-            if (T == 0 || isnan(T) || rng_f(g) < 0.5f) return 0.0f;
+            if (T == 0 || isnan(T) || rng_f(g) < 0.5f) {
+                c->descents += walk_descents(&w);
+                return 0.0f;
+            }
             T *= 2.0f;
         }
     }
-    return T * march_estimate(s, &b, r, cls, light, mp, g, c);
+    T *= march_estimate(s, &b, r, cls, light, mp, g, c);
+    c->descents += walk_descents(&w);
+    return T;
 }

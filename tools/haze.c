@@ -81,9 +81,12 @@ static const char usage_main[] =
     "  --seed N               base seed, 0 to 9223372036854775807\n"
     "  --resolution WxH       image size in pixels, e.g. 1280x720\n"
     "  --png                  also write an sRGB PNG preview beside the EXR (.exr -> .png)\n"
+    "  --preview SECONDS      while rendering, rewrite OUT.preview.png and OUT.exr\n"
+    "                         (haze:complete 0) at most every SECONDS\n"
     "  --stats STATS.json     write render statistics as JSON\n"
     "  --frames A:B           render frames A to B of a sequence: SCENE is a pattern\n"
-    "                         such as shot.%04d.json; complete frames are skipped\n"
+    "                         such as shot.%04d.json, or one scene whose paths hold\n"
+    "                         patterns (smoke.%04d.vdb); complete frames are skipped\n"
     "  --time-limit SECONDS   stop cleanly once SECONDS have passed since haze started\n"
     "                         (exit 3), leaving a partial EXR and a checkpoint\n"
     "  --memory-limit SIZE    fail before rendering when haze's data would pass SIZE\n"
@@ -101,6 +104,7 @@ static const char usage_main[] =
     "\n"
     "info options:\n"
     "  --json                 print the facts as JSON\n"
+    "  --frame N              the frame that fills the frame patterns of the paths\n"
     "\n"
     "Exit status: 0 on success, 2 on bad input or any error (one line on stderr),\n"
     "3 stopped by --time-limit, 128 + N stopped by signal N (a partial EXR and a\n"
@@ -119,13 +123,21 @@ static const char usage_render[] =
     "                         on scene and seed, whatever the thread count\n"
     "  --resolution WxH       image size in pixels, e.g. 1280x720\n"
     "  --png                  also write an sRGB PNG preview: OUT.exr -> OUT.png\n"
+    "  --preview SECONDS      a live preview: after a tile finishes a pass, at most\n"
+    "                         every SECONDS, rewrite OUT.preview.png and OUT.exr (with\n"
+    "                         haze:complete 0) from the image so far, each whole (a\n"
+    "                         temporary renamed onto it), so a viewer that reloads\n"
+    "                         shows the render converging; OUT must be a file\n"
     "  --stats STATS.json     write render statistics (rays, density evaluations,\n"
     "                         segments, collisions, timings) as JSON\n"
-    "  --frames A:B           render frames A to B (inclusive) of a sequence: SCENE\n"
-    "                         is a pattern with one integer conversion, such as\n"
-    "                         shot.%04d.json; each frame goes to its scene's\n"
-    "                         render.output, or to -o and --stats written the same\n"
-    "                         way (they need a conversion when A < B); frames whose\n"
+    "  --frames A:B           render frames A to B (inclusive) of a sequence: the\n"
+    "                         frame fills every frame pattern (%d, %4d, %04d; %%\n"
+    "                         is a literal %) of SCENE (shot.%04d.json, one file\n"
+    "                         per frame) and of the file paths inside it (grids,\n"
+    "                         meshes, maps, render.output: smoke.%04d.vdb), so one\n"
+    "                         scene can render a shot; each frame goes to its\n"
+    "                         scene's render.output, or to -o and --stats written the\n"
+    "                         same way (they need a pattern when A < B); frames whose\n"
     "                         EXR is complete are skipped, so a rerun after a\n"
     "                         failure redoes only what is missing\n"
     "  --time-limit SECONDS   stop cleanly once SECONDS have passed since haze started\n"
@@ -141,7 +153,10 @@ static const char usage_render[] =
     "                         PNG, statistics); -o, --spp (a higher target), --threads,\n"
     "                         --png, --stats, --time-limit and --checkpoint may change\n"
     "  -q, --quiet            print no progress and no summary\n"
-    "  -h, --help             print this help and exit\n"
+    "  -h, --help             print this help and exit\n";
+
+/* The rest of render's help: C11 promises string literals of 4095 characters only. */
+static const char usage_render_notes[] =
     "\n"
     "Outputs: every file written (EXR, PNG, statistics, checkpoint) goes to a temporary\n"
     "beside its real target, renamed when whole; symbolic links are followed and kept.\n"
@@ -164,10 +179,11 @@ static const char usage_render[] =
     "--threads counts per rank.\n";
 
 static const char usage_info[] =
-    "usage: haze info SCENE [--json]\n"
+    "usage: haze info SCENE [--json] [--frame N]\n"
     "\n"
     "Loads SCENE and prints a summary of it on stdout.\n"
     "  --json       print the facts as (indented) JSON\n"
+    "  --frame N    the frame that fills the frame patterns (%04d) of SCENE and its paths\n"
     "  -h, --help   print this help and exit\n";
 
 /* Writes text to stdout and reports a failed write (a closed pipe, a full disk). */
@@ -178,6 +194,11 @@ static int print_stdout(const char *text) {
     if (fflush(stdout) != 0 || ferror(stdout))
         return errorf("cannot write to standard output: %s", strerror(errno));
     return EXIT_OK;
+}
+
+static int print_render_help(void) {
+    fputs(usage_render, stdout);
+    return print_stdout(usage_render_notes);
 }
 
 /* ---------------------------------------------------------------------------------------
@@ -270,6 +291,14 @@ typedef struct progress {
     int last_pct;      /* percent of the last bar drawn */
     int next_decile;   /* lines mode: the next multiple of 10% to report */
     uint64_t last_done;
+    /* --preview: the film rewritten as OUT.exr (haze:complete 0) and OUT.preview.png */
+    double preview_every;    /* seconds between previews; 0: none */
+    double preview_last;     /* monotonic clock at the last one (the render's start at first) */
+    uint64_t preview_done;   /* samples done at the last one */
+    const hz_scene *scene;
+    const char *exr, *preview_png;
+    int previews;            /* previews written */
+    int preview_failed;      /* a preview failed (warned once; no more are tried) */
 } progress;
 
 static double now_seconds(void) {
@@ -316,10 +345,36 @@ static void draw_bar(progress *p, double frac, double rate, double eta) {
     p->bar_open = 1;
 }
 
+/* --preview: after a tile finished a pass since the last preview (done grew), at most every
+   preview_every seconds; written from this, the rendering thread's own, callback while the
+   workers go on, and never a tile in the middle of its fold (hz_write_preview). */
+static void preview(progress *p, uint64_t done, double now) {
+    if (p->preview_every <= 0 || p->preview_failed || done <= p->preview_done ||
+        now - p->preview_last < p->preview_every)
+        return;
+    hz_error err;
+    memset(&err, 0, sizeof err);
+    if (hz_write_preview(p->scene, p->exr, p->preview_png, &err) != HZ_OK) {
+        p->preview_failed = 1;
+        if (p->bar_open) fputc('\n', stderr);
+        p->bar_open = 0;
+        fprintf(stderr, "haze: warning: --preview: %s (no more previews)\n", err.message);
+    } else {
+        ++p->previews;
+    }
+    p->preview_done = done;
+    p->preview_last = now_seconds();
+}
+
 static void on_progress(void *user, uint64_t done, uint64_t total, double seconds) {
     progress *p = user;
-    if (!p || p->mode == PROGRESS_OFF || total == 0) return;
+    if (!p || total == 0) return;
     pthread_mutex_lock(&p->lock);
+    preview(p, done, now_seconds());
+    if (p->mode == PROGRESS_OFF) {
+        pthread_mutex_unlock(&p->lock);
+        return;
+    }
     if (done > total) done = total;
     if (done < p->last_done) p->next_decile = 1; /* a new pass started over */
     p->last_done = done;
@@ -377,8 +432,8 @@ static void remove_output(const char *path) {
     hz_output_remove(path, &err);
 }
 
-/* OUT.exr -> OUT.png (any case of ".exr"); otherwise OUT -> OUT.png. Caller frees. */
-static char *png_path_for(const char *exr) {
+/* OUT.exr -> OUT.SUFFIX (any case of ".exr"); otherwise OUT -> OUT.SUFFIX. Caller frees. */
+static char *path_beside(const char *exr, const char *suffix) {
     size_t n = strlen(exr);
     const char *slash = strrchr(exr, '/');
     size_t base = slash ? (size_t)(slash - exr) + 1 : 0;
@@ -389,12 +444,15 @@ static char *png_path_for(const char *exr) {
             (ext[3] | 0x20) == 'r')
             keep = n - 4;
     }
-    char *png = malloc(keep + 5);
+    size_t k = strlen(suffix);
+    char *png = malloc(keep + k + 1);
     if (!png) return NULL;
     memcpy(png, exr, keep);
-    memcpy(png + keep, ".png", 5);
+    memcpy(png + keep, suffix, k + 1);
     return png;
 }
+
+static char *png_path_for(const char *exr) { return path_beside(exr, ".png"); }
 
 /* ---------------------------------------------------------------------------------------
    Statistics
@@ -430,6 +488,28 @@ static int write_stats(const char *path, const char *scene_path, const hz_stats 
         "samples_per_second", json_number(st->samples_per_second));
     if (!root) return errorf("cannot build the statistics JSON (out of memory?)");
 
+    /* after the totals: the same counters per kind of ray, with tracking efficiency (real
+       collisions per free-flight density evaluation; null when free flight evaluated nothing) */
+    json_object_set_new(root, "render_cpu_seconds", json_number(st->render_cpu_seconds));
+    json_object_set_new(root, "descents", json_count(st->descents));
+    json_object_set_new(root, "ratio_tracking_steps", json_count(st->ratio_tracking_steps));
+    static const char *const kinds[HZ_RAY_KINDS] = {"camera", "alpha", "shadow", "indirect"};
+    json_t *by = json_object();
+    for (int k = 0; by && k < HZ_RAY_KINDS; ++k) {
+        const hz_ray_counts *c = &st->by_kind[k];
+        json_t *o = json_pack("{s:o, s:o, s:o, s:o, s:o, s:o, s:o, s:o, s:o}", "rays", json_count(c->rays),
+                              "segments", json_count(c->segments), "descents", json_count(c->descents),
+                              "density_evaluations", json_count(c->density_evaluations),
+                              "free_flight_evaluations", json_count(c->free_flight_evaluations),
+                              "real_collisions", json_count(c->real_collisions), "null_collisions",
+                              json_count(c->null_collisions), "ratio_tracking_steps",
+                              json_count(c->ratio_tracking_steps), "tracking_efficiency",
+                              c->free_flight_evaluations
+                                  ? json_real((double)c->real_collisions / (double)c->free_flight_evaluations)
+                                  : json_null());
+        if (o) json_object_set_new(by, kinds[k], o);
+    }
+    if (by) json_object_set_new(root, "classes", by);
     json_object_set_new(root, "width", json_integer(st->width));
     json_object_set_new(root, "height", json_integer(st->height));
     json_object_set_new(root, "spp", json_integer(st->spp));
@@ -472,11 +552,13 @@ typedef struct render_args {
     const char *resume;     /* --resume CHECKPOINT */
     const char *checkpoint; /* --checkpoint PATH (default: OUT.exr.ckpt, or the resumed one) */
     double time_limit;      /* --time-limit seconds, 0 = none */
+    double preview;         /* --preview seconds, 0 = none */
     int memory_limit_set;   /* --memory-limit given */
     size_t memory_limit;    /* its bytes (0 = none) */
     int png, quiet;
     int frames;        /* --frames given */
     int first, last;   /* its range, inclusive */
+    int frame;         /* the frame being rendered (fills the scene's file patterns); -1: none */
     hz_overrides ov;
 } render_args;
 
@@ -484,56 +566,11 @@ typedef struct render_args {
    Sequences: file name patterns with one integer conversion
    --------------------------------------------------------------------------------------- */
 
-#define MAX_FRAME 999999999
-#define MAX_PATTERN_WIDTH 16
+#define MAX_FRAME HZ_MAX_FRAME
 
-/* Integer conversions in a file name pattern: "%d", "%4d" or "%04d" ("%%" is a literal %).
-   Returns how many there are, or -1 when another conversion appears. */
-static int pattern_conversions(const char *p) {
-    int n = 0;
-    for (; *p; ++p) {
-        if (*p != '%') continue;
-        if (p[1] == '%') {
-            ++p;
-            continue;
-        }
-        const char *q = p + 1;
-        if (*q == '0') ++q;
-        int width = 0;
-        while (*q >= '0' && *q <= '9' && width <= MAX_PATTERN_WIDTH) width = width * 10 + (*q++ - '0');
-        if (*q != 'd' || width > MAX_PATTERN_WIDTH) return -1;
-        ++n;
-        p = q;
-    }
-    return n;
-}
-
-/* The pattern with its conversions written for frame and "%%" as "%" (a checked pattern);
-   caller frees. */
-static char *pattern_format(const char *p, int frame) {
-    size_t cap = strlen(p) + 1 + 16 * (MAX_PATTERN_WIDTH + 12), n = 0;
-    char *out = malloc(cap);
-    if (!out) return NULL;
-    for (; *p && n + MAX_PATTERN_WIDTH + 12 < cap; ++p) {
-        if (*p != '%') {
-            out[n++] = *p;
-            continue;
-        }
-        if (p[1] == '%') {
-            out[n++] = '%';
-            ++p;
-            continue;
-        }
-        const char *q = p + 1;
-        int zero = *q == '0', width = 0;
-        if (zero) ++q;
-        while (*q >= '0' && *q <= '9') width = width * 10 + (*q++ - '0');
-        n += (size_t)snprintf(out + n, cap - n, zero ? "%0*d" : "%*d", width, frame);
-        p = q; /* at the 'd' */
-    }
-    out[n] = '\0';
-    return out;
-}
+/* The grammar of patterns (%d, %Nd, %0Nd; %% a literal %) is the library's
+   (hz_frame_conversions, hz_frame_fill), so that a pattern given here means what one inside
+   a scene means. */
 
 /* --frames FIRST:LAST, both from 0 to MAX_FRAME, FIRST <= LAST. */
 static int frames_option(const char *val, int *first, int *last) {
@@ -554,22 +591,22 @@ static int frames_option(const char *val, int *first, int *last) {
     return EXIT_OK;
 }
 
-/* -o and --stats under --frames: one conversion, or none when the range is one frame. */
+/* -o and --stats under --frames: conversions, or none when the range is one frame. */
 static int check_frame_file(const render_args *a, const char *name, const char *val) {
-    int k = pattern_conversions(val);
-    if (k < 0 || k > 1)
-        return errorf("%s: expected a file name with at most one integer conversion such as %%04d, "
-                      "got \"%s\"", name, val);
+    int k = hz_frame_conversions(val);
+    if (k < 0)
+        return errorf("%s: expected a file name whose only %% are frame conversions (%%d, %%4d, %%04d) "
+                      "or %%%%, got \"%s\"", name, val);
     if (k == 0 && a->first < a->last)
         return errorf("%s: with --frames %d:%d every frame needs its own file: give a pattern such as "
                       "out.%%04d.exr, got \"%s\"", name, a->first, a->last, val);
     return EXIT_OK;
 }
 
-/* The output a scene file names (render.output, else "out.exr"), resolved as the loader
-   resolves it: relative to the scene's folder. NULL when the file does not read as such
-   JSON (loading it then says why). Caller frees. */
-static char *scene_output_of(const char *scene) {
+/* The output a scene file names for frame (render.output, else "out.exr"), resolved as the
+   loader resolves it: its frame pattern filled, relative to the scene's folder. NULL when
+   the file does not read as such JSON (loading it then says why). Caller frees. */
+static char *scene_output_of(const char *scene, int frame) {
     json_error_t je;
     json_t *root = json_load_file(scene, 0, &je);
     if (!root) return NULL;
@@ -581,6 +618,11 @@ static char *scene_output_of(const char *scene) {
     if (out) {
         if (!json_is_string(out) || !json_string_value(out)[0]) goto done;
         rel = json_string_value(out);
+    }
+    char *filled = NULL;
+    if (hz_frame_conversions(rel) > 0) {
+        if (!(filled = hz_frame_fill(rel, frame))) goto done;
+        rel = filled;
     }
     const char *slash = strrchr(scene, '/');
     if (rel[0] == '/' || !slash) {
@@ -594,6 +636,7 @@ static char *scene_output_of(const char *scene) {
             memcpy(path + d, rel, r + 1);
         }
     }
+    free(filled);
 done:
     json_decref(root);
     return path;
@@ -684,6 +727,7 @@ static int memory_option(const char *val, size_t *out) {
 static int parse_render(int argc, char **argv, render_args *a, int *help) {
     memset(a, 0, sizeof *a);
     hz_overrides_init(&a->ov);
+    a->frame = -1;
     *help = 0;
     int only_positional = 0;
     for (int i = 0; i < argc; ++i) {
@@ -745,6 +789,14 @@ static int parse_render(int argc, char **argv, render_args *a, int *help) {
             if (!val[0] || *end || errno || !(t > 0) || !isfinite(t))
                 return errorf("--time-limit: expected a positive number of seconds, got \"%s\"", val);
             a->time_limit = t;
+        } else if (is_opt(arg, "--preview", &iv)) {
+            if ((rc = opt_value(argc, argv, &i, "--preview", iv, &val))) return rc;
+            char *end = NULL;
+            errno = 0;
+            double t = strtod(val, &end);
+            if (!val[0] || *end || errno || !(t > 0) || !isfinite(t))
+                return errorf("--preview: expected a positive number of seconds, got \"%s\"", val);
+            a->preview = t;
         } else if (is_opt(arg, "--memory-limit", &iv)) {
             if ((rc = opt_value(argc, argv, &i, "--memory-limit", iv, &val))) return rc;
             if ((rc = memory_option(val, &a->memory_limit))) return rc;
@@ -767,35 +819,47 @@ static int parse_render(int argc, char **argv, render_args *a, int *help) {
     if (!a->scene) return errorf("render: missing SCENE (usage: haze render SCENE [OPTIONS])");
     if (a->frames) {
         int rc;
-        if (pattern_conversions(a->scene) != 1)
-            return errorf("--frames: SCENE must be a pattern with one integer conversion such as "
-                          "shot.%%04d.json, got \"%s\"", a->scene);
+        /* SCENE is one file per frame (shot.%04d.json), or one file whose paths hold the
+           patterns (grids, meshes, maps, render.output); the frame fills both */
+        if (hz_frame_conversions(a->scene) < 0)
+            return errorf("--frames: SCENE's only %% must be frame conversions such as shot.%%04d.json "
+                          "(%%d, %%4d, %%04d; %%%% for a literal %%), got \"%s\"", a->scene);
         if (a->ov.output && (rc = check_frame_file(a, "-o", a->ov.output))) return rc;
         if (a->stats && (rc = check_frame_file(a, "--stats", a->stats))) return rc;
     }
     return EXIT_OK;
 }
 
-/* Writes the images and the statistics; on any failure removes what it wrote. */
-static int write_outputs(const render_args *a, const hz_scene *s, const hz_stats *st,
-                         const char *exr, const char *png, int nranks, const double *rank_seconds) {
+/* Writes the images (the preview's PNG too: the final image, for a viewer watching it) and
+   the statistics; on any failure removes what it wrote. */
+static int write_outputs(const render_args *a, const hz_scene *s, const hz_stats *st, const char *exr,
+                         const char *png, const char *preview_png, const char *deep, int previewed, int nranks,
+                         const double *rank_seconds) {
     hz_error err;
     memset(&err, 0, sizeof err);
-    if (hz_write_exr(s, exr, &err) != HZ_OK) return errorf("%s", err.message);
-    if (png && hz_write_png(s, png, &err) != HZ_OK) {
-        int rc = errorf("%s", err.message);
-        remove_output(exr);
+    int rc = EXIT_OK;
+    if (hz_write_exr(s, exr, &err) != HZ_OK) {
+        rc = errorf("%s", err.message);
+        /* the file there is this run's only if a preview wrote it */
+        if (previewed) remove_output(exr);
+        if (previewed) remove_output(preview_png);
         return rc;
+    } else if (deep && hz_write_deep_exr(s, deep, &err) != HZ_OK) {
+        rc = errorf("%s", err.message);
+    } else if (png && hz_write_png(s, png, &err) != HZ_OK) {
+        rc = errorf("%s", err.message);
+    } else if (preview_png && hz_write_png(s, preview_png, &err) != HZ_OK) {
+        rc = errorf("%s", err.message);
+    } else if (a->stats) {
+        rc = write_stats(a->stats, hz_scene_name(s), st, nranks, rank_seconds);
     }
-    if (a->stats) {
-        int rc = write_stats(a->stats, hz_scene_name(s), st, nranks, rank_seconds);
-        if (rc) {
-            remove_output(exr);
-            if (png) remove_output(png);
-            return rc;
-        }
+    if (rc) {
+        remove_output(exr);
+        if (deep) remove_output(deep);
+        if (png) remove_output(png);
+        if (preview_png) remove_output(preview_png);
     }
-    return EXIT_OK;
+    return rc;
 }
 
 /* Renders one frame: a->scene with a->ov, to the scene's output. Alone, as before there
@@ -838,7 +902,7 @@ static int render_one(const job_ctx *jc, const render_args *a_in, frame_ctx *fc)
     hz_checkpoint *ck = NULL;
     char *ckpt = NULL;
     hz_scene *s = NULL;
-    char *png = NULL;
+    char *png = NULL, *preview_png = NULL, *deep = NULL;
     double *rank_seconds = NULL;
     const char *exr = NULL;
     hz_error err;
@@ -860,13 +924,14 @@ static int render_one(const job_ctx *jc, const render_args *a_in, frame_ctx *fc)
         hz_checkpoint_extra x;
         hz_checkpoint_extra_of(ck, &x);
         a->scene = scene;
+        a->frame = hz_checkpoint_frame(ck);
         a->ov.threads = ov.threads;
         if (ov.output) a->ov.output = ov.output;
         if (ov.spp > 0) a->ov.spp = ov.spp;
         a->png |= x.png;
         if (!a->stats) a->stats = x.stats;
     }
-    if (hz_scene_load(a->scene, &a->ov, &s, &err) != HZ_OK || !s)
+    if (hz_scene_load_frame(NULL, a->scene, &a->ov, a->frame, &s, &err) != HZ_OK || !s)
         rc = errorf("%s", err.message[0] ? err.message : "cannot load the scene");
     else if (ck && hz_checkpoint_resume(s, ck, &err) != HZ_OK)
         rc = errorf("%s", err.message);
@@ -891,6 +956,18 @@ static int render_one(const job_ctx *jc, const render_args *a_in, frame_ctx *fc)
             rc = errorf("out of memory");
         else if (png && (rc = check_writable(png, "PNG", NULL)))
             ;
+        else if (a->preview > 0 && !exr_is_file)
+            rc = errorf("--preview: the preview rewrites the EXR and OUT.preview.png beside it, and %s is not a file", exr);
+        else if (a->preview > 0 && !(preview_png = path_beside(exr, ".preview.png")))
+            rc = errorf("out of memory");
+        else if (preview_png && (rc = check_writable(preview_png, "preview", NULL)))
+            ;
+        else if (hz_scene_deep(s) && !exr_is_file)
+            rc = errorf("%s: render.deep writes OUT.deep.exr beside the EXR, and %s is not a file", a->scene, exr);
+        else if (hz_scene_deep(s) && !(deep = path_beside(exr, ".deep.exr")))
+            rc = errorf("out of memory");
+        else if (deep && (rc = check_writable(deep, "deep image", NULL)))
+            ;
         else if (a->stats && (rc = check_writable(a->stats, "statistics", NULL)))
             ;
         else if (!jc->mpi) {
@@ -913,7 +990,14 @@ static int render_one(const job_ctx *jc, const render_args *a_in, frame_ctx *fc)
     prog.next_decile = 1;
     prog.start = now_seconds();
     prog.mode = a->quiet || !root ? PROGRESS_OFF : isatty(STDERR_FILENO) ? PROGRESS_BAR : PROGRESS_LINES;
-    hz_progress_fn fn = prog.mode == PROGRESS_OFF ? NULL : on_progress;
+    if (preview_png) {
+        prog.preview_every = a->preview;
+        prog.preview_last = now_seconds();
+        prog.scene = s;
+        prog.exr = exr;
+        prog.preview_png = preview_png;
+    }
+    hz_progress_fn fn = prog.mode == PROGRESS_OFF && !preview_png ? NULL : on_progress;
     if (jc->mpi)
         hs = hz_mpi_render(s, fn, &prog, &st, rank_seconds, &err); /* agreed among ranks */
     else
@@ -923,6 +1007,10 @@ static int render_one(const job_ctx *jc, const render_args *a_in, frame_ctx *fc)
     if (hs != HZ_OK) {
         const char *msg = err.message[0] ? err.message : hz_status_name(hs);
         rc = jc->mpi ? report(jc, msg) : errorf("%s", msg);
+        if (prog.previews) { /* what this run wrote */
+            remove_output(exr);
+            remove_output(preview_png);
+        }
         goto done;
     }
 
@@ -930,7 +1018,8 @@ static int render_one(const job_ctx *jc, const render_args *a_in, frame_ctx *fc)
         fprintf(stderr, "haze: warning: %s: %llu sample values were NaN or infinite and were dropped "
                         "(nonfinite_samples in --stats)\n", a->scene, (unsigned long long)st.nonfinite_samples);
     double stopped_at = now_seconds(); /* the run's own time, before the files are written */
-    if (root) rc = write_outputs(a, s, &st, exr, png, jc->mpi ? jc->nranks : 0, rank_seconds);
+    if (root) rc = write_outputs(a, s, &st, exr, png, preview_png, deep, prog.previews > 0, jc->mpi ? jc->nranks : 0,
+                                 rank_seconds);
     if ((rc = agree_step(jc, rc))) goto done;
     if (st.stopped) {
         /* the EXR holds what is done; the checkpoint lets a later run finish it */
@@ -966,14 +1055,16 @@ static int render_one(const job_ctx *jc, const render_args *a_in, frame_ctx *fc)
         char r[32], on[32] = "";
         format_rate(r, sizeof r, st.samples_per_second);
         if (jc->nranks > 1) snprintf(on, sizeof on, " on %d ranks", jc->nranks);
-        fprintf(stderr, "haze: %dx%d rendered in %.2f s%s (%s samples/s): %s%s%s%s%s\n",
+        fprintf(stderr, "haze: %dx%d rendered in %.2f s%s (%s samples/s): %s%s%s%s%s%s%s%s%s\n",
                 hz_film_width(s), hz_film_height(s), st.render_seconds, on, r, exr,
-                png ? ", " : "", png ? png : "", a->stats ? ", stats " : "",
-                a->stats ? a->stats : "");
+                png ? ", " : "", png ? png : "", preview_png ? ", " : "", preview_png ? preview_png : "",
+                deep ? ", " : "", deep ? deep : "", a->stats ? ", stats " : "", a->stats ? a->stats : "");
     }
 done:
     free(rank_seconds);
     free(png);
+    free(preview_png);
+    free(deep);
     free(ckpt);
     hz_scene_free(s);
     hz_checkpoint_close(ck);
@@ -990,6 +1081,20 @@ static int render_frames(const job_ctx *jc, const render_args *a) {
     fc.count = a->last - a->first + 1;
     fc.outs = calloc((size_t)fc.count, sizeof *fc.outs);
     if (!fc.outs) rc = errorf("--frames %d:%d: out of memory", a->first, a->last);
+    if (!rc && root && !a->ov.output && a->first < a->last) {
+        /* one scene whose render.output holds no pattern would give every frame one file:
+           say so before the first frame renders, not after */
+        char *s0 = hz_frame_fill(a->scene, a->first), *s1 = hz_frame_fill(a->scene, a->first + 1);
+        char *o0 = s0 ? scene_output_of(s0, a->first) : NULL, *o1 = s1 ? scene_output_of(s1, a->first + 1) : NULL;
+        if (o0 && o1 && strcmp(o0, o1) == 0)
+            rc = errorf("--frames %d:%d: frames %d and %d both write %s: give the scene a render.output with "
+                        "a frame pattern such as out.%%04d.exr, or -o with one", a->first, a->last, a->first,
+                        a->first + 1, o0);
+        free(s0);
+        free(s1);
+        free(o0);
+        free(o1);
+    }
     rc = agree_step(jc, rc);
     for (int f = a->first; !rc && f <= a->last; ++f) {
         render_args fa = *a;
@@ -997,14 +1102,14 @@ static int render_frames(const job_ctx *jc, const render_args *a) {
         int skip = 0;
         fc.frame = f;
         fc.index = f - a->first + 1;
-        scene = pattern_format(a->scene, f);
-        if (a->ov.output) out = pattern_format(a->ov.output, f);
-        if (a->stats) stats = pattern_format(a->stats, f);
+        scene = hz_frame_fill(a->scene, f);
+        if (a->ov.output) out = hz_frame_fill(a->ov.output, f);
+        if (a->stats) stats = hz_frame_fill(a->stats, f);
         if (!scene || (a->ov.output && !out) || (a->stats && !stats)) rc = errorf("out of memory");
         /* what to skip: the output as -o or the scene file names it; a frame whose scene does
            not read is rendered, so that loading it says what is wrong */
         if (!rc && root) {
-            known = out ? strdup(out) : scene_output_of(scene);
+            known = out ? strdup(out) : scene_output_of(scene, f);
             if (known && !(rc = check_unique_output(&fc, known))) {
                 hz_error e;
                 memset(&e, 0, sizeof e);
@@ -1031,6 +1136,7 @@ static int render_frames(const job_ctx *jc, const render_args *a) {
                 fprintf(stderr, "haze: frame %d (%d of %d): %s\n", f, fc.index, fc.count, scene);
             fa.scene = scene;
             fa.ov.output = out;
+            fa.frame = f;
             fa.stats = stats;
             rc = render_one(jc, &fa, &fc);
             if (!rc) ++rendered;
@@ -1053,9 +1159,9 @@ static int render_main(const job_ctx *jc, int argc, char **argv) {
     int help = 0;
     int rc = agree_step(jc, parse_render(argc, argv, &a, &help));
     if (rc) return rc;
-    if (help) return jc->rank == 0 ? print_stdout(usage_render) : EXIT_OK;
-    if (jc->mpi && (a.time_limit > 0 || a.resume || a.checkpoint))
-        return agree_step(jc, errorf("--time-limit, --resume and --checkpoint work in one process, not under MPI"));
+    if (help) return jc->rank == 0 ? print_render_help() : EXIT_OK;
+    if (jc->mpi && (a.time_limit > 0 || a.resume || a.checkpoint || a.preview > 0))
+        return agree_step(jc, errorf("--time-limit, --resume, --checkpoint and --preview work in one process, not under MPI"));
     /* a scene too big for the machine fails while loading, with what needed how much, instead
        of swapping or being killed */
     double phys = (double)hz_physical_memory();
@@ -1086,9 +1192,9 @@ static int cmd_render(int argc, char **argv) {
 
 static int cmd_info(int argc, char **argv) {
     const char *scene = NULL;
-    int json = 0, only_positional = 0;
+    int json = 0, only_positional = 0, frame = -1;
     for (int i = 0; i < argc; ++i) {
-        const char *arg = argv[i];
+        const char *arg = argv[i], *iv = NULL, *val = NULL;
         if (only_positional || arg[0] != '-' || arg[1] == '\0') {
             if (scene) return errorf("info: unexpected argument \"%s\" (one SCENE only)", arg);
             scene = arg;
@@ -1098,6 +1204,13 @@ static int cmd_info(int argc, char **argv) {
             return print_stdout(usage_info);
         } else if (strcmp(arg, "--json") == 0) {
             json = 1;
+        } else if (is_opt(arg, "--frame", &iv)) {
+            long long f;
+            int rc = opt_value(argc, argv, &i, "--frame", iv, &val);
+            if (rc) return rc;
+            if (!parse_int(val, 0, MAX_FRAME, &f))
+                return errorf("--frame: expected an integer from 0 to %d, got \"%s\"", MAX_FRAME, val);
+            frame = (int)f;
         } else {
             return errorf("info: unknown option \"%s\" (see haze info --help)", arg);
         }
@@ -1106,11 +1219,19 @@ static int cmd_info(int argc, char **argv) {
 
     hz_overrides ov;
     hz_overrides_init(&ov);
+    char *filled = NULL;
+    if (frame >= 0) {
+        if (hz_frame_conversions(scene) < 0)
+            return errorf("--frame: SCENE's only %% must be frame conversions such as shot.%%04d.json, got \"%s\"", scene);
+        if (!(filled = hz_frame_fill(scene, frame))) return errorf("out of memory");
+        scene = filled;
+    }
     hz_scene *s = NULL;
     hz_error err;
     memset(&err, 0, sizeof err);
     int rc;
-    if (hz_scene_load(scene, &ov, &s, &err) != HZ_OK || !s) {
+    if (hz_scene_load_frame(NULL, scene, &ov, frame, &s, &err) != HZ_OK || !s) {
+        free(filled);
         rc = errorf("%s", err.message[0] ? err.message : "cannot load the scene");
         hz_scene_free(s);
         return rc;
@@ -1118,13 +1239,14 @@ static int cmd_info(int argc, char **argv) {
     char *text = json ? hz_scene_info_json(s, 1) : hz_scene_info_text(s);
     rc = text ? print_stdout(text) : errorf("out of memory");
     free(text);
+    free(filled);
     hz_scene_free(s);
     return rc;
 }
 
 static int cmd_help(int argc, char **argv) {
     if (argc == 0) return print_stdout(usage_main);
-    if (strcmp(argv[0], "render") == 0) return print_stdout(usage_render);
+    if (strcmp(argv[0], "render") == 0) return print_render_help();
     if (strcmp(argv[0], "info") == 0) return print_stdout(usage_info);
     if (strcmp(argv[0], "help") == 0) return print_stdout(usage_main);
     return errorf("help: unknown command \"%s\" (commands: render, info, help)", argv[0]);

@@ -127,6 +127,21 @@ typedef struct hz_overrides {
 
 HZ_API void hz_overrides_init(hz_overrides *o);
 
+/* Frame patterns (sequences): a file name holding "%d", "%Nd" or "%0Nd" (N at most 16) is a
+   pattern; each such conversion is filled with the frame number as printf fills it, and "%%"
+   there is a literal %. A scene path with no conversion is taken literally, '%' and all. */
+#define HZ_MAX_FRAME 999999999
+/* How many conversions name holds; -1 when a '%' begins anything else. */
+HZ_API int hz_frame_conversions(const char *name);
+/* name with its conversions filled for frame (0 to HZ_MAX_FRAME) and "%%" as "%"; malloc'd
+   (free() it); NULL when out of memory, frame is out of range or a '%' begins anything else. */
+HZ_API char *hz_frame_fill(const char *name, int frame);
+/* hz_scene_load_file for one frame of a sequence: frame (0 to HZ_MAX_FRAME) fills the frame
+   patterns of the scene's file paths (grids, meshes, maps, render.output); -1 loads as
+   hz_scene_load_file, where a pattern is an error naming its key. */
+HZ_API hz_status hz_scene_load_frame(hz_context *ctx, const char *path, const hz_overrides *ov, int frame,
+                                     hz_scene **out, hz_error *err);
+
 /* Loads and validates a scene file, then builds its aggregates; on the default context.
    ov may be NULL (no overrides). */
 HZ_API hz_status hz_scene_load(const char *path, const hz_overrides *ov, hz_scene **out, hz_error *err);
@@ -265,6 +280,30 @@ HZ_API hz_status hz_scene_object(hz_scene *s, hz_kind kind, int index, hz_object
 /* Applies the changes set since the last load, commit or update. */
 HZ_API hz_status hz_scene_update(hz_scene *s, hz_error *err);
 
+/* Kinds of rays the statistics count apart (hz_stats.by_kind). */
+enum {
+    HZ_RAYS_CAMERA = 0,   /* camera rays of the lighting pass */
+    HZ_RAYS_ALPHA = 1,    /* camera rays of the alpha pass */
+    HZ_RAYS_SHADOW = 2,   /* shadow rays (next-event estimation; emission rays toward volume lights) */
+    HZ_RAYS_INDIRECT = 3, /* the path after a scattering event */
+    HZ_RAY_KINDS = 4
+};
+
+/* Counters of one kind of ray. Tracking efficiency is real_collisions /
+   free_flight_evaluations: 1 is the physical limit (every evaluation a real collision). */
+typedef struct hz_ray_counts {
+    uint64_t rays;
+    uint64_t segments;                /* majorant segments walked */
+    uint64_t descents;                /* octree inner nodes their walks descended (the walk's
+                                         work beside the segments it yields) */
+    uint64_t density_evaluations;     /* every one these rays made */
+    uint64_t free_flight_evaluations; /* of those, the ones free-flight sampling (delta tracking) made */
+    uint64_t real_collisions;
+    uint64_t null_collisions;         /* delta tracking's fictitious collisions */
+    uint64_t ratio_tracking_steps;    /* ratio tracking's collisions (transmittance, ratio alpha):
+                                         neither real nor null collisions */
+} hz_ray_counts;
+
 /* Render statistics; counters are exact sums of per-thread counters. hz_scene_render checks
    size (set it to sizeof(hz_stats)); hz_render and the other renders of the first API fill
    every field, size included. */
@@ -276,11 +315,16 @@ typedef struct hz_stats {
     uint64_t indirect_rays;       /* rays continuing a path after a scattering */
     uint64_t density_evaluations; /* calls of one volume's density(p) */
     uint64_t segments;            /* majorant segments walked */
+    uint64_t descents;            /* octree inner nodes descended */
     uint64_t real_collisions;     /* tentative collisions accepted as scattering/absorption */
-    uint64_t null_collisions;     /* tentative collisions rejected (null scattering) */
+    uint64_t null_collisions;     /* delta tracking's fictitious collisions (ratio tracking's
+                                     are ratio_tracking_steps) */
+    uint64_t ratio_tracking_steps;
     uint64_t nonfinite_samples;   /* dropped sample values */
     double build_seconds;         /* aggregate builds */
     double render_seconds;        /* rendering only */
+    double render_cpu_seconds;    /* CPU time of the render threads (what load from other
+                                     processes on a shared machine does not inflate) */
     double samples_per_second;    /* pixel samples per second of render time */
     int spp;                      /* samples per pixel rendered */
     int threads;                  /* render threads used */
@@ -289,6 +333,7 @@ typedef struct hz_stats {
     int spp_target;               /* samples per pixel asked for */
     int stopped;                  /* 1: stopped early (hz_request_stop, time limit); spp is
                                      then the fewest samples any pixel reached */
+    hz_ray_counts by_kind[HZ_RAY_KINDS]; /* the counters above, per kind of ray */
 } hz_stats;
 
 /* Progress: called about ten times a second from the thread that called hz_render, never
@@ -356,12 +401,26 @@ HZ_API void hz_checkpoint_close(hz_checkpoint *ck);
 /* The files besides the EXR that the interrupted run wrote (stats points into ck); none for a
    checkpoint of format 1, which did not keep them. */
 HZ_API void hz_checkpoint_extra_of(const hz_checkpoint *ck, hz_checkpoint_extra *extra);
+/* The frame whose patterns the stopped render's scene filled (load it with
+   hz_scene_load_frame), or -1 when none did. */
+HZ_API int hz_checkpoint_frame(const hz_checkpoint *ck);
 
 /* Writes the film: EXR (RGB, A unless render.alpha is false, AOVs, metadata), as every
    output file is written (see hz_output_check). */
 HZ_API hz_status hz_write_exr(const hz_scene *s, const char *path, hz_error *err);
 /* Writes an sRGB, clamped 8-bit PNG preview. */
 HZ_API hz_status hz_write_png(const hz_scene *s, const char *path, hz_error *err);
+/* Deep output (render.deep): whether the scene keeps a deep image, and writes it: a deep
+   scanline EXR whose pixels hold samples with Z and ZBack along the camera ray, flattening
+   to the image hz_write_exr writes. */
+HZ_API int hz_scene_deep(const hz_scene *s);
+HZ_API hz_status hz_write_deep_exr(const hz_scene *s, const char *path, hz_error *err);
+/* A live preview: may be called while hz_render runs (from its progress callback, say).
+   Writes the film as it stands, each 16x16 tile as of its last finished pass (never a
+   pixel a worker is changing): the EXR at exr (haze:complete 0, haze:spp the fewest
+   samples so far) and the PNG at png, either NULL to skip; each as every output is
+   written, through a temporary renamed onto it, so a viewer never reads half a file. */
+HZ_API hz_status hz_write_preview(const hz_scene *s, const char *exr, const char *png, hz_error *err);
 
 /* Output files. Every file haze writes (the EXR and PNG above, checkpoints, and whatever a
    caller writes through hz_write_file, such as the CLI's statistics) follows one rule:

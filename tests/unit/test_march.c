@@ -48,7 +48,7 @@ typedef struct stats { double mean, se, var, evals; } stats;
 static const trk_march_params coarse = {0.25f, 0.0f, 0.5f, 0.05f};
 
 static stats run(const hz_scene *s, const ray3 *r, float tmax, int march, int m, uint64_t key) {
-    trk_counters c = {0, 0, 0, 0};
+    trk_counters c = {0};
     double sum = 0, sum2 = 0;
     for (int k = 0; k < m; ++k) {
         rng g;

@@ -239,8 +239,11 @@ static void furnace_case(const char *accel, double g, double density) {
             double m[4], v[4];
             hz_film_pixel(s, x, y, m, v);
             for (int c = 0; c < 3; ++c) {
+                /* the slack is the float film's resolution of a variance: where 1 sample of 256
+                   scatters (the others see the sky, exactly 1) the sums of squares round at
+                   ulp(256) = 3e-5, so se reads 0 while the mean is off 1 by a legal 1.3e-5 */
                 double se = sqrt(v[c]);
-                if (fabs(m[c] - 1.0) > 4 * se + 1e-5) {
+                if (fabs(m[c] - 1.0) > 4 * se + 1e-4) {
                     ++bad;
                     if (bad < 5) fprintf(stderr, "  pixel %d,%d ch %d: %.5f (se %.3g)\n", x, y, c, m[c], se);
                 }
