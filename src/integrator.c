@@ -124,7 +124,7 @@ static vec3 shadow(const hz_scene *s, const agg_stack *stk, vec3 o, vec3 wi, flo
     int chroma = s->any_chroma;
     while (astk_leg(s, &w, VIS_SHADOW, &h, &hs, &a)) {
         if (a && chroma) {
-            T3 = v3_mul(T3, spec_transmittance(s, a, &w.r, hs ? h.t : w.left, RAY_SHADOW, target, g, &c->trk[HZ_RAYS_SHADOW]));
+            T3 = v3_mul(T3, trk_transmittance_rgb(s, a, &w.r, hs ? h.t : w.left, RAY_SHADOW, target, g, &c->trk[HZ_RAYS_SHADOW]));
             T = v3_maxc(T3);
         } else if (a) {
             T *= transmittance(s, a, &w.r, hs ? h.t : w.left, RAY_SHADOW, target, g, &c->trk[HZ_RAYS_SHADOW]);
@@ -797,7 +797,7 @@ float integ_alpha_at(const hz_scene *s, ray3 r, rng *g, integ_counters *c, float
             if (ratio) {
                 float Tp, amp;
                 if (ch >= 0) {
-                    spec_alpha_ratio(s, agg, &w.r, tmax, ch, g, &c->trk[HZ_RAYS_ALPHA], &Tp, &amp);
+                    trk_alpha_ratio_channel(s, agg, &w.r, tmax, ch, g, &c->trk[HZ_RAYS_ALPHA], &Tp, &amp);
                 } else if (s->render.transmittance == TRANS_MARCH && !has_matte(s, agg)) {
                     /* no holdout in it: α_m gains nothing, and T is a transmittance */
                     Tp = trk_transmittance_march(s, agg, &w.r, tmax, RAY_CAMERA, -1, NULL, g, &c->trk[HZ_RAYS_ALPHA]);
@@ -811,7 +811,7 @@ float integ_alpha_at(const hz_scene *s, ray3 r, rng *g, integ_counters *c, float
                 float t;
                 int vol;
                 if (ch < 0 ? trk_free_flight(s, agg, &w.r, tmax, RAY_CAMERA, g, &c->trk[HZ_RAYS_ALPHA], &t, &vol)
-                           : spec_free_flight(s, agg, &w.r, tmax, RAY_CAMERA, ch, g, &c->trk[HZ_RAYS_ALPHA], &t, &vol)) {
+                           : trk_free_flight_channel(s, agg, &w.r, tmax, RAY_CAMERA, ch, g, &c->trk[HZ_RAYS_ALPHA], &t, &vol)) {
                     if (event) *event = travelled + t;
                     return s->volumes[vol].matte ? 0.0f : 1.0f;
                 }

@@ -10,7 +10,7 @@
 #ifndef HZ_SPECTRAL_H
 #define HZ_SPECTRAL_H
 
-#include "track.h"
+#include "volume.h"
 
 /* A collision with σ̄ at world point p of chromatic volume v, for a path of throughput *beta:
    picks with u whether the path scatters here (returns 1) or passes on as through null
@@ -20,21 +20,9 @@
    emission is the caller's (collision estimator, weight σa,c/σ̄ = v->abs_frac). */
 int spec_collide(const volume *v, vec3 p, float time, float u, vec3 *beta);
 
-/* Per-channel transmittance along r over (0, tmax), as trk_transmittance (same ray class and
-   light rules) but by plain ratio tracking in each channel against the shared majorant:
-   T_c ·= 1 − σt,c/σ̄maj at each tentative collision. Russian roulette on the largest channel. */
-vec3 spec_transmittance(const hz_scene *s, const aggregate *a, const ray3 *r, float tmax, int cls, int light,
-                        rng *g, trk_counters *c);
-
-/* trk_alpha_ratio for channel ch (0..2) alone: σt,ch in place of σ. */
-void spec_alpha_ratio(const hz_scene *s, const aggregate *a, const ray3 *r, float tmax, int ch, rng *g,
-                      trk_counters *c, float *T_out, float *matte_out);
-
-/* trk_free_flight for channel ch alone (a collision with σ̄ is real with probability
-   σt,ch/σ̄), for the delta-tracking alpha estimator: 1 at a real collision of that channel,
-   with its volume. */
-int spec_free_flight(const hz_scene *s, const aggregate *a, const ray3 *r, float tmax, int cls, int ch, rng *g,
-                     trk_counters *c, float *t_hit, int *vol_hit);
+/* The channel-aware tracking estimators (per-channel ratio tracking, the alpha estimators of
+   one channel) are kinds of the one tracker: trk_transmittance_rgb, trk_alpha_ratio_channel
+   and trk_free_flight_channel (track.h). */
 
 /* The channel an alpha ray follows: uniform over the three, so that alpha estimates
    1 − (T_R + T_G + T_B)/3. */

@@ -1,7 +1,8 @@
 /* track: the one tracker (track(), after pbrt-v4's SampleT_maj) and the estimators built on
    it: delta tracking (free flight, the delta alpha), residual ratio tracking
    (transmittance), ratio tracking with the matte correction (alpha), and a plain segment walk
-   for estimators that only read the majorants (VDS); and, beside it, the unbiased ray-marching
+   for estimators that only read the majorants (VDS); their chromatic forms (per-channel ratio
+   tracking, and the alpha estimators of one channel, spectral.h); and, beside it, the unbiased ray-marching
    transmittance, which pools segments for its combs rather than spending depth along them. */
 #include "track.h"
 #include "volume.h"
@@ -31,12 +32,46 @@ float trk_extinction(const hz_scene *s, const seg *sg, vec3 p, int cls, int ligh
 /* an exponential optical depth: −ln(1 − ξ) */
 static inline float exp_depth(rng *g) { return -logf(1.0f - rng_f(g)); }
 
+static inline float chan(vec3 a, int c) { return c == 0 ? a.x : c == 1 ? a.y : a.z; }
+
+/* Σ over the segment's volumes visible to cls (and linked to light) of σt,c at p, per channel. */
+TRK_INLINE vec3 extinction3(const hz_scene *s, const seg *sg, vec3 p, int cls, int light, trk_counters *c) {
+    vec3 sum = v3s(0);
+    unsigned bit = 1u << cls;
+    for (uint32_t i = 0; i < sg->nvols; ++i) {
+        const volume *v = &s->volumes[sg->vols[i]];
+        if (!(v->visibility & bit) || !vol_linked(v, light)) continue;
+        float e = vol_extinction(v, p, sg->time, &c->density_evals);
+        if (!(e > 0)) continue;
+        vec3 sc, ext;
+        vol_channels(v, p, sg->time, &sc, &ext);
+        sum = v3_add(sum, v3_scale(ext, e));
+    }
+    return sum;
+}
+
+/* σt,ch of volume v at p, whose grey σ̄ there is e > 0 */
+static inline float channel_extinction(const volume *v, vec3 p, float time, float e, int ch) {
+    vec3 sc, ext;
+    vol_channels(v, p, time, &sc, &ext);
+    return e * chan(ext, ch);
+}
+
 /* ---------------------------------------------------------------- the estimators' state */
 
 /* What the tracker runs: each kind's hooks are the cases of the switches in track() below,
    so every estimator compiles to its own loop with nothing called through a pointer per
    collision. */
-enum { EST_FREE_FLIGHT, EST_RATIO, EST_ALPHA_RATIO, EST_SEGMENTS };
+enum {
+    EST_FREE_FLIGHT,
+    EST_RATIO,
+    EST_ALPHA_RATIO,
+    EST_SEGMENTS,
+    /* chromatic media (spectral.h): σt,c = σ̄·ext_c per channel, σ̄ the free-flight extinction */
+    EST_RATIO_RGB,         /* plain ratio tracking per channel against the shared majorant */
+    EST_ALPHA_CHANNEL,     /* EST_ALPHA_RATIO in channel ch */
+    EST_FREE_FLIGHT_CHANNEL /* EST_FREE_FLIGHT in channel ch */
+};
 
 typedef struct estimator {
     int kind;                /* EST_* */
@@ -54,6 +89,9 @@ typedef struct estimator {
     /* EST_RATIO and EST_ALPHA_RATIO */
     float T;                 /* transmittance estimate so far */
     float am;                /* EST_ALPHA_RATIO: the matte correction α_m so far */
+    /* chromatic kinds */
+    int ch;                  /* the channel followed (0..2) */
+    vec3 T3;                 /* EST_RATIO_RGB: the per-channel estimate so far */
     /* EST_SEGMENTS */
     int (*on_segment)(void *user, const seg *sg); /* 1 stops the walk */
     void *user;
@@ -65,7 +103,7 @@ typedef struct estimator {
    every tracking walk, and free flight's own density evaluations (VDS's segment walk counts
    neither, as before there was one tracker). */
 TRK_INLINE int finish(const estimator *e, const walker *w, trk_counters *c, uint64_t evals0, int stopped) {
-    if (e->kind == EST_FREE_FLIGHT) c->ff_evals += c->density_evals - evals0;
+    if (e->kind == EST_FREE_FLIGHT || e->kind == EST_FREE_FLIGHT_CHANNEL) c->ff_evals += c->density_evals - evals0;
     if (e->kind != EST_SEGMENTS) c->descents += walk_descents(w);
     return stopped;
 }
@@ -163,6 +201,48 @@ TRK_INLINE int track(const aggregate *a, float tmax, rng *g, trk_counters *c, es
                     e->T *= 1.0f - sigma / sg.maj;
                     break;
                 }
+                case EST_RATIO_RGB: {
+                    vec3 sigma = extinction3(s, &sg, ray_at(r, t), e->cls, e->light, c);
+                    e->T3 = v3_mul(e->T3, v3(1 - sigma.x / sg.maj, 1 - sigma.y / sg.maj, 1 - sigma.z / sg.maj));
+                    ++c->ratio_steps;
+                    break;
+                }
+                case EST_ALPHA_CHANNEL: {
+                    vec3 p = ray_at(r, t);
+                    float sigma = 0, sigma_m = 0;
+                    for (uint32_t i = 0; i < sg.nvols; ++i) {
+                        const volume *v = &s->volumes[sg.vols[i]];
+                        if (!(v->visibility & bit)) continue;
+                        float x = vol_extinction(v, p, r->time, &c->density_evals);
+                        if (!(x > 0)) continue;
+                        x = channel_extinction(v, p, r->time, x, e->ch);
+                        sigma += x;
+                        if (v->matte) sigma_m += x;
+                    }
+                    ++c->ratio_steps;
+                    e->am += sigma_m / sg.maj * e->T;
+                    e->T *= 1.0f - sigma / sg.maj;
+                    break;
+                }
+                case EST_FREE_FLIGHT_CHANNEL: {
+                    vec3 p = ray_at(r, t);
+                    float target = rng_f(g) * sg.maj, cum = 0;
+                    for (uint32_t i = 0; i < sg.nvols; ++i) {
+                        const volume *v = &s->volumes[sg.vols[i]];
+                        if (!(v->visibility & bit)) continue;
+                        float x = vol_extinction(v, p, r->time, &c->density_evals);
+                        if (!(x > 0)) continue;
+                        cum += channel_extinction(v, p, r->time, x, e->ch);
+                        if (cum > target) {
+                            ++c->real_collisions;
+                            e->t_hit = t;
+                            e->vol_hit = (int)sg.vols[i];
+                            return finish(e, &w, c, evals0, 1);
+                        }
+                    }
+                    ++c->null_collisions;
+                    break;
+                }
                 default: break;
                 }
             }
@@ -175,6 +255,16 @@ TRK_INLINE int track(const aggregate *a, float tmax, rng *g, trk_counters *c, es
                 return finish(e, &w, c, evals0, 1);
             }
             e->T *= 2.0f;
+        }
+        if (e->kind == EST_RATIO_RGB) { /* the same, on the largest channel */
+            float m = v3_maxc(e->T3);
+            if (m < 0.05f) {
+                if (!(m > 0) || rng_f(g) < 0.5f) {
+                    e->T3 = v3s(0);
+                    return finish(e, &w, c, evals0, 1);
+                }
+                e->T3 = v3_scale(e->T3, 2.0f);
+            }
         }
     }
     return finish(e, &w, c, evals0, 0);
@@ -233,6 +323,50 @@ void trk_alpha_ratio(const hz_scene *s, const aggregate *a, const ray3 *r, float
     track(a, tmax, g, c, &e);
     *T_out = e.T;
     *matte_out = e.am;
+}
+
+vec3 trk_transmittance_rgb(const hz_scene *s, const aggregate *a, const ray3 *r, float tmax, int cls, int light,
+                           rng *g, trk_counters *c) {
+    estimator e = {0};
+    e.kind = EST_RATIO_RGB;
+    e.u0 = -1.0f;
+    e.s = s;
+    e.r = r;
+    e.cls = cls;
+    e.light = light;
+    e.T3 = v3s(1);
+    track(a, tmax, g, c, &e);
+    return e.T3;
+}
+
+void trk_alpha_ratio_channel(const hz_scene *s, const aggregate *a, const ray3 *r, float tmax, int ch, rng *g,
+                             trk_counters *c, float *T_out, float *matte_out) {
+    estimator e = {0};
+    e.kind = EST_ALPHA_CHANNEL;
+    e.u0 = -1.0f;
+    e.s = s;
+    e.r = r;
+    e.cls = RAY_CAMERA;
+    e.ch = ch;
+    e.T = 1.0f;
+    track(a, tmax, g, c, &e);
+    *T_out = e.T;
+    *matte_out = e.am;
+}
+
+int trk_free_flight_channel(const hz_scene *s, const aggregate *a, const ray3 *r, float tmax, int cls, int ch,
+                            rng *g, trk_counters *c, float *t_hit, int *vol_hit) {
+    estimator e = {0};
+    e.kind = EST_FREE_FLIGHT_CHANNEL;
+    e.u0 = -1.0f;
+    e.s = s;
+    e.r = r;
+    e.cls = cls;
+    e.ch = ch;
+    if (!track(a, tmax, g, c, &e)) return 0;
+    *t_hit = e.t_hit;
+    *vol_hit = e.vol_hit;
+    return 1;
 }
 
 int trk_segments(const hz_scene *s, const aggregate *a, const ray3 *r, float tmax, int cls, trk_counters *c,

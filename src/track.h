@@ -44,6 +44,22 @@ float trk_extinction(const hz_scene *s, const seg *sg, vec3 p, int cls, int ligh
 void trk_alpha_ratio(const hz_scene *s, const aggregate *a, const ray3 *r, float tmax, rng *g, trk_counters *c,
                      float *T_out, float *matte_out);
 
+/* Chromatic media (spectral.h), whose σt,c = σ̄·ext_c differs by channel under the grey σ̄ of
+   free flight and the majorants. Per-channel transmittance as trk_transmittance (same ray
+   class and light rules) but by plain ratio tracking in each channel against the shared
+   majorant, T_c ·= 1 − σt,c/σ̄maj at each tentative collision (no minorant control variate:
+   it bounds σ̄, not each channel), Russian roulette on the largest channel: */
+vec3 trk_transmittance_rgb(const hz_scene *s, const aggregate *a, const ray3 *r, float tmax, int cls, int light,
+                           rng *g, trk_counters *c);
+/* trk_alpha_ratio for channel ch (0..2) alone: σt,ch in place of σ: */
+void trk_alpha_ratio_channel(const hz_scene *s, const aggregate *a, const ray3 *r, float tmax, int ch, rng *g,
+                             trk_counters *c, float *T_out, float *matte_out);
+/* trk_free_flight for channel ch alone (a collision with σ̄ is real with probability
+   σt,ch/σ̄), for the delta-tracking alpha estimator: 1 at a real collision of that channel,
+   with its volume: */
+int trk_free_flight_channel(const hz_scene *s, const aggregate *a, const ray3 *r, float tmax, int cls, int ch,
+                            rng *g, trk_counters *c, float *t_hit, int *vol_hit);
+
 /* The tracker's walk without collisions, for estimators that read only the segments (VDS):
    on_segment(user, sg) for every segment of positive majorant along r over (0, tmax), in
    increasing t, until it returns 1; returns 1 when it stopped the walk. c may be NULL. */
