@@ -334,19 +334,6 @@ static int parse_path(const char *key, step *steps, int *n, const char **why) {
     }
 }
 
-static const char *json_kind(const json_t *v) {
-    switch (json_typeof(v)) {
-    case JSON_OBJECT: return "an object";
-    case JSON_ARRAY: return "an array";
-    case JSON_STRING: return "a string";
-    case JSON_INTEGER:
-    case JSON_REAL: return "a number";
-    case JSON_TRUE:
-    case JSON_FALSE: return "a boolean";
-    default: return "null";
-    }
-}
-
 /* Puts value (a new reference, consumed; NULL: out of memory making it) at key under the
    object's node; remove: takes the key away instead (value NULL). */
 static hz_status put_or_remove(hz_object *o, const char *call, const char *key, json_t *value, int remove) {
@@ -413,7 +400,7 @@ static hz_status put_or_remove(hz_object *o, const char *call, const char *key, 
                     len += (size_t)snprintf(upto + len, sizeof upto - len, k ? ".%s" : "%s", steps[k].name);
             }
             return obj_fail(o, call, key, HZ_ERR_INVALID, "%s holds %s, not %s (unset it first)", upto,
-                            json_kind(child), want_array ? "an array" : "an object");
+                            scene_json_kind(child), want_array ? "an array" : "an object");
         }
         node = child;
     }

@@ -276,6 +276,9 @@ hz_status scene_load_source(hz_scene *s, const scene_source *src, hz_error *err)
    whole load reads them; messages name `name`; s->dir must be set (relative paths), and
    s->frame (the frame that fills file patterns, -1 none). */
 hz_status scene_load_view(hz_scene *s, const struct json_t *root, const char *name, hz_error *err);
+
+/* What a JSON value is, for messages: "an object", "a number", "null", ... */
+const char *scene_json_kind(const struct json_t *v);
 /* Applies CLI overrides after loading. */
 hz_status scene_apply_overrides(hz_scene *s, const hz_overrides *ov, hz_error *err);
 void scene_free_contents(hz_scene *s);

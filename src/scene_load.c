@@ -136,7 +136,7 @@ static const frange NONNEG = {0, FLT_MAX, 0, 0};
 static const frange POSITIVE = {0, FLT_MAX, 1, 0};
 static const frange UNIT = {0, 1, 0, 0};
 
-static const char *kind(const json_t *v) {
+const char *scene_json_kind(const json_t *v) {
     switch (json_typeof(v)) {
     case JSON_OBJECT: return "an object";
     case JSON_ARRAY: return "an array";
@@ -149,6 +149,7 @@ static const char *kind(const json_t *v) {
     }
     return "an unknown value";
 }
+static const char *kind(const json_t *v) { return scene_json_kind(v); }
 
 static hz_status check_range(ctx *c, float f, frange r) {
     if (r.lo_open ? !(f > r.lo) : !(f >= r.lo))

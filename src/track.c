@@ -272,6 +272,20 @@ TRK_INLINE int track(const aggregate *a, float tmax, rng *g, trk_counters *c, es
 
 /* ---------------------------------------------------------------- the estimators */
 
+/* An estimator of kind for ray r of class cls: no light, no sampler uniform, T = 1. */
+static inline estimator est_init(int kind, const hz_scene *s, const ray3 *r, int cls) {
+    estimator e = {0};
+    e.kind = kind;
+    e.s = s;
+    e.r = r;
+    e.cls = cls;
+    e.u0 = -1.0f;
+    e.light = -1;
+    e.T = 1.0f;
+    e.T3 = v3s(1);
+    return e;
+}
+
 int trk_free_flight(const hz_scene *s, const aggregate *a, const ray3 *r, float tmax, int cls, rng *g,
                     trk_counters *c, float *t_hit, int *vol_hit) {
     return trk_free_flight_u(s, a, r, tmax, cls, -1.0f, g, c, t_hit, vol_hit);
@@ -279,11 +293,7 @@ int trk_free_flight(const hz_scene *s, const aggregate *a, const ray3 *r, float 
 
 int trk_free_flight_u(const hz_scene *s, const aggregate *a, const ray3 *r, float tmax, int cls, float u, rng *g,
                       trk_counters *c, float *t_hit, int *vol_hit) {
-    estimator e = {0};
-    e.kind = EST_FREE_FLIGHT;
-    e.s = s;
-    e.r = r;
-    e.cls = cls;
+    estimator e = est_init(EST_FREE_FLIGHT, s, r, cls);
     e.u0 = u;
     if (!track(a, tmax, g, c, &e)) return 0;
     *t_hit = e.t_hit;
@@ -298,28 +308,16 @@ float trk_transmittance(const hz_scene *s, const aggregate *a, const ray3 *r, fl
 
 float trk_transmittance_with(const hz_scene *s, const aggregate *a, const ray3 *r, float tmax, int cls, int light,
                              int use_minorant, rng *g, trk_counters *c) {
-    estimator e = {0};
-    e.kind = EST_RATIO;
-    e.u0 = -1.0f;
-    e.s = s;
-    e.r = r;
-    e.cls = cls;
+    estimator e = est_init(EST_RATIO, s, r, cls);
     e.light = light;
     e.links = (light >= 0 && s->any_links) || !use_minorant;
-    e.T = 1.0f;
     track(a, tmax, g, c, &e);
     return e.T;
 }
 
 void trk_alpha_ratio(const hz_scene *s, const aggregate *a, const ray3 *r, float tmax, rng *g, trk_counters *c,
                      float *T_out, float *matte_out) {
-    estimator e = {0};
-    e.kind = EST_ALPHA_RATIO;
-    e.u0 = -1.0f;
-    e.s = s;
-    e.r = r;
-    e.cls = RAY_CAMERA;
-    e.T = 1.0f;
+    estimator e = est_init(EST_ALPHA_RATIO, s, r, RAY_CAMERA);
     track(a, tmax, g, c, &e);
     *T_out = e.T;
     *matte_out = e.am;
@@ -327,28 +325,16 @@ void trk_alpha_ratio(const hz_scene *s, const aggregate *a, const ray3 *r, float
 
 vec3 trk_transmittance_rgb(const hz_scene *s, const aggregate *a, const ray3 *r, float tmax, int cls, int light,
                            rng *g, trk_counters *c) {
-    estimator e = {0};
-    e.kind = EST_RATIO_RGB;
-    e.u0 = -1.0f;
-    e.s = s;
-    e.r = r;
-    e.cls = cls;
+    estimator e = est_init(EST_RATIO_RGB, s, r, cls);
     e.light = light;
-    e.T3 = v3s(1);
     track(a, tmax, g, c, &e);
     return e.T3;
 }
 
 void trk_alpha_ratio_channel(const hz_scene *s, const aggregate *a, const ray3 *r, float tmax, int ch, rng *g,
                              trk_counters *c, float *T_out, float *matte_out) {
-    estimator e = {0};
-    e.kind = EST_ALPHA_CHANNEL;
-    e.u0 = -1.0f;
-    e.s = s;
-    e.r = r;
-    e.cls = RAY_CAMERA;
+    estimator e = est_init(EST_ALPHA_CHANNEL, s, r, RAY_CAMERA);
     e.ch = ch;
-    e.T = 1.0f;
     track(a, tmax, g, c, &e);
     *T_out = e.T;
     *matte_out = e.am;
@@ -356,12 +342,7 @@ void trk_alpha_ratio_channel(const hz_scene *s, const aggregate *a, const ray3 *
 
 int trk_free_flight_channel(const hz_scene *s, const aggregate *a, const ray3 *r, float tmax, int cls, int ch,
                             rng *g, trk_counters *c, float *t_hit, int *vol_hit) {
-    estimator e = {0};
-    e.kind = EST_FREE_FLIGHT_CHANNEL;
-    e.u0 = -1.0f;
-    e.s = s;
-    e.r = r;
-    e.cls = cls;
+    estimator e = est_init(EST_FREE_FLIGHT_CHANNEL, s, r, cls);
     e.ch = ch;
     if (!track(a, tmax, g, c, &e)) return 0;
     *t_hit = e.t_hit;
@@ -371,11 +352,7 @@ int trk_free_flight_channel(const hz_scene *s, const aggregate *a, const ray3 *r
 
 int trk_segments(const hz_scene *s, const aggregate *a, const ray3 *r, float tmax, int cls, trk_counters *c,
                  int (*on_segment)(void *user, const seg *sg), void *user) {
-    estimator e = {0};
-    e.kind = EST_SEGMENTS;
-    e.s = s;
-    e.r = r;
-    e.cls = cls;
+    estimator e = est_init(EST_SEGMENTS, s, r, cls);
     e.on_segment = on_segment;
     e.user = user;
     trk_counters none = {0};
