@@ -7,7 +7,7 @@
 #include "mem.h"
 #include "density.h"
 #include "nanovdb.h"
-#include "scene.h"
+#include "error.h"
 #include "trilinear.h"
 
 /* ---------------------------------------------------------------- noise */

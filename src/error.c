@@ -2,8 +2,8 @@
 #include <stdarg.h>
 #include <stdio.h>
 #include <string.h>
+#include "error.h"
 #include "mem.h"
-#include "scene.h"
 
 const char *hz_status_name(hz_status s) {
     switch (s) {
@@ -38,23 +38,6 @@ void hz_errorf(hz_error *err, hz_status code, const char *fmt, ...) {
     /* one line: a newline inside a message would break the contract */
     for (char *p = err->message; *p; ++p)
         if (*p == '\n' || *p == '\r') *p = ' ';
-}
-
-/* The scene keeps the first 8; the context's message callback, where there is one, gets
-   every one. */
-void scene_warn(hz_scene *s, const char *fmt, ...) {
-    if (s->nwarnings >= 8 && !s->message) return;
-    char line[sizeof s->warnings[0]];
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(line, sizeof line, fmt, ap);
-    va_end(ap);
-    for (char *p = line; *p; ++p)
-        if (*p == '\n' || *p == '\r') *p = ' ';
-    if (s->message) s->message(s->message_user, HZ_MESSAGE_WARNING, HZ_OK, line);
-    if (s->nwarnings >= 8) return;
-    memcpy(s->warnings[s->nwarnings], line, sizeof line);
-    ++s->nwarnings;
 }
 
 const char *hz_version(void) { return HZ_VERSION_STRING; }

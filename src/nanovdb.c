@@ -16,7 +16,7 @@
 #include "mem.h"
 #include "nanovdb.h"
 #include "openvdb.h"
-#include "scene.h"
+#include "error.h"
 #include "trilinear.h"
 
 /* PNanoVDB reads through this buffer type instead of its own (a uint32_t pointer): reads go

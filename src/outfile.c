@@ -11,7 +11,7 @@
 #include <unistd.h>
 
 #include "mem.h"
-#include "scene.h"
+#include "error.h"
 
 enum { KIND_FILE, KIND_DEVICE, KIND_FIFO };
 

@@ -9,6 +9,7 @@
 #include "vec.h"
 #include "xform.h"
 #include "density.h"
+#include "error.h"
 
 #define HZ_NAME_MAX 64
 #define HZ_LIGHTGROUPS_MAX 8   /* light groups with an AOV (render.aovs "lightgroup:NAME") */
@@ -286,13 +287,6 @@ void scene_free_contents(hz_scene *s);
 void scene_warn(hz_scene *s, const char *fmt, ...)
 #if defined(__GNUC__)
     __attribute__((format(printf, 2, 3)))
-#endif
-    ;
-
-/* Formats err->message as "file: place: message". */
-void hz_errorf(hz_error *err, hz_status code, const char *fmt, ...)
-#if defined(__GNUC__)
-    __attribute__((format(printf, 3, 4)))
 #endif
     ;
 

@@ -1,0 +1,14 @@
+/* error: the library's one-line error messages (hz_error) and the names of its statuses. */
+#ifndef HZ_ERROR_H
+#define HZ_ERROR_H
+
+#include "haze/haze.h"
+
+/* Formats err->message as "file: place: message". */
+void hz_errorf(hz_error *err, hz_status code, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 3, 4)))
+#endif
+    ;
+
+#endif
