@@ -10,53 +10,11 @@
 #include <errno.h>
 #include <sys/stat.h>
 #include <embree3/rtcore.h>
-#include <assimp/cimport.h>
-#include <assimp/postprocess.h>
-#include <assimp/scene.h>
+#include "ellipsoid.h"
 #include "mem.h"
+#include "mesh.h"
+#include "sshape.h"
 #include "surface.h"
-
-enum { KIND_SPHERE = 0, KIND_ELLIPSOID, KIND_QUAD, KIND_MESH };
-
-/* What shading needs of one shape after the build, in world space unless noted. */
-typedef struct sshape {
-    int kind;
-    int material;
-    unsigned vis;
-    vec3 c;                   /* sphere: world centre; ellipsoid: local centre */
-    float r;                  /* sphere: world radius; ellipsoid: local radius */
-    xform to_world, to_local; /* ellipsoid */
-    vec3 q0, qu, qv, qn;      /* quad: corner, edges, unit outward normal */
-    const float *v;           /* mesh: vertices, 3 floats each (Embree's buffer) */
-    const unsigned *idx;      /* mesh: 3 vertex indices per triangle (Embree's buffer) */
-    float *vn;                /* mesh: unit vertex normals, 3 floats each, or NULL; a zero
-                                 vector marks a vertex without one */
-    float flip;               /* mesh: -1 when the shape transform mirrors, else 1 */
-    float err;                /* sphere, ellipsoid, quad: the hit's error bound */
-    box3 bounds;              /* world (moving: swept over the shutter) */
-    RTCGeometry geom;
-    int moving;               /* the fields above are in shape space, the geometry lives in
-                                 `child`, and instances carry it through the shutter */
-    RTCScene child;           /* moving: the scene of geom alone */
-} sshape;
-
-struct surf_scene {
-    RTCDevice dev;    /* NULL when there are no shapes */
-    RTCScene scn;
-    int n;
-    sshape *sh;
-    box3 bounds;
-    float sh0, sh1;   /* shutter: a ray's time maps to Embree's [0, 1] over it */
-    int nids;         /* geometry IDs in scn: shape i is ID i, extra instances follow */
-    int *owner;       /* per ID: its shape */
-    RTCGeometry *top; /* per ID: the geometry attached under it (an instance when moving) */
-    char emsg[256];   /* last Embree error message (build time only) */
-};
-
-/* Error bounds are this many float epsilons of the magnitudes involved: a few for the hit
-   point itself, the rest for Embree re-intersecting the shape in float from a nearby origin
-   (its sphere and triangle tests cancel terms of the size of the coordinates). */
-#define ERR_EPS (16.0f * FLT_EPSILON)
 
 /* ---- Embree errors ------------------------------------------------------------------- */
 
@@ -112,75 +70,6 @@ static float similarity_scale(const xform *x) {
     return (float)sqrt(tr);
 }
 
-/* ---- ellipsoid: a sphere under a non-similar affine map, as an Embree user geometry ---- */
-
-/* Closest root of |to_local(o + t·d) - c| = r with t in [tn, tf]. */
-static int ellipsoid_root(const sshape *sh, vec3 o, vec3 d, float tn, float tf, float *t) {
-    const float *m = sh->to_local.m;
-    double ol[3], dl[3];
-    for (int i = 0; i < 3; ++i) {
-        ol[i] = (double)m[i * 4] * o.x + (double)m[i * 4 + 1] * o.y + (double)m[i * 4 + 2] * o.z +
-                m[i * 4 + 3] - (double)v3_idx(sh->c, i);
-        dl[i] = (double)m[i * 4] * d.x + (double)m[i * 4 + 1] * d.y + (double)m[i * 4 + 2] * d.z;
-    }
-    double a = dl[0] * dl[0] + dl[1] * dl[1] + dl[2] * dl[2];
-    double b = 2 * (ol[0] * dl[0] + ol[1] * dl[1] + ol[2] * dl[2]);
-    double c = ol[0] * ol[0] + ol[1] * ol[1] + ol[2] * ol[2] - (double)sh->r * sh->r;
-    double disc = b * b - 4 * a * c;
-    if (!(a > 0) || disc < 0) return 0;
-    double q = -0.5 * (b + copysign(sqrt(disc), b));
-    double t0 = q / a, t1 = q != 0 ? c / q : t0;
-    if (t0 > t1) { double s = t0; t0 = t1; t1 = s; }
-    if (t0 >= tn && t0 <= tf) { *t = (float)t0; return 1; }
-    if (t1 >= tn && t1 <= tf) { *t = (float)t1; return 1; }
-    return 0;
-}
-
-static void ellipsoid_bounds(const struct RTCBoundsFunctionArguments *a) {
-    const sshape *sh = a->geometryUserPtr;
-    struct RTCBounds *b = a->bounds_o;
-    b->lower_x = sh->bounds.lo.x; b->lower_y = sh->bounds.lo.y; b->lower_z = sh->bounds.lo.z;
-    b->upper_x = sh->bounds.hi.x; b->upper_y = sh->bounds.hi.y; b->upper_z = sh->bounds.hi.z;
-}
-
-/* RTCRayN and RTCHitN are structure-of-arrays of N lanes (rtcore_ray.h; the accessors there
-   are C++ only): ray fields 0..11, then hit fields from 12·N. */
-static void ellipsoid_intersect(const struct RTCIntersectFunctionNArguments *a) {
-    const sshape *sh = a->geometryUserPtr;
-    float *f = (float *)a->rayhit;
-    unsigned *u = (unsigned *)a->rayhit;
-    unsigned N = a->N;
-    for (unsigned i = 0; i < N; ++i) {
-        if (!a->valid[i] || !(u[9 * N + i] & sh->vis)) continue;
-        vec3 o = v3(f[0 * N + i], f[1 * N + i], f[2 * N + i]);
-        vec3 d = v3(f[4 * N + i], f[5 * N + i], f[6 * N + i]);
-        float t;
-        if (!ellipsoid_root(sh, o, d, f[3 * N + i], f[8 * N + i], &t)) continue;
-        f[8 * N + i] = t;
-        float *h = f + 12 * N;
-        unsigned *hu = u + 12 * N;
-        h[0 * N + i] = 0; h[1 * N + i] = 0; h[2 * N + i] = 1; /* Ng: recomputed in fill_hit */
-        h[3 * N + i] = 0; h[4 * N + i] = 0;
-        hu[5 * N + i] = a->primID;
-        hu[6 * N + i] = a->geomID;
-        hu[7 * N + i] = a->context->instID[0];
-    }
-}
-
-static void ellipsoid_occluded(const struct RTCOccludedFunctionNArguments *a) {
-    const sshape *sh = a->geometryUserPtr;
-    float *f = (float *)a->ray;
-    unsigned *u = (unsigned *)a->ray;
-    unsigned N = a->N;
-    for (unsigned i = 0; i < N; ++i) {
-        if (!a->valid[i] || !(u[9 * N + i] & sh->vis)) continue;
-        vec3 o = v3(f[0 * N + i], f[1 * N + i], f[2 * N + i]);
-        vec3 d = v3(f[4 * N + i], f[5 * N + i], f[6 * N + i]);
-        float t;
-        if (ellipsoid_root(sh, o, d, f[3 * N + i], f[8 * N + i], &t)) f[8 * N + i] = -INFINITY;
-    }
-}
-
 /* ---- building each kind ---------------------------------------------------------------- */
 
 static hz_status build_sphere(surf_scene *ss, sshape *sh, const shape *sp, int i, const xform *x,
@@ -217,11 +106,7 @@ static hz_status build_sphere(surf_scene *ss, sshape *sh, const shape *sp, int i
     sh->err = ERR_EPS * (maxabs(sh->bounds.lo) + maxabs(sh->bounds.hi));
     sh->geom = rtcNewGeometry(ss->dev, RTC_GEOMETRY_TYPE_USER);
     if (!sh->geom) return embree_fail(ss, "sphere", err);
-    rtcSetGeometryUserPrimitiveCount(sh->geom, 1);
-    rtcSetGeometryUserData(sh->geom, sh);
-    rtcSetGeometryBoundsFunction(sh->geom, ellipsoid_bounds, NULL);
-    rtcSetGeometryIntersectFunction(sh->geom, ellipsoid_intersect);
-    rtcSetGeometryOccludedFunction(sh->geom, ellipsoid_occluded);
+    ellipsoid_attach(sh);
     return HZ_OK;
 }
 
@@ -254,95 +139,6 @@ static hz_status build_quad(surf_scene *ss, sshape *sh, const shape *sp, int i, 
     return HZ_OK;
 }
 
-static int mesh_has_triangles(const struct aiMesh *m) {
-    return (m->mPrimitiveTypes & aiPrimitiveType_TRIANGLE) && m->mVertices && m->mFaces;
-}
-
-static int ply_line_end(int c) { return c == '\n' || c == '\r' || c == '\f' || c == '\0'; }
-
-/* Assimp 5.2's PLY reader splits lines at \n, \r, \f or NUL, and when a line starts on such a
-   character it first skips to the next \n, unbounded: past the end of its buffer (a crash)
-   when there is none, and over end_header when one follows (then it reads the binary data as
-   header, or loops forever at the end of the file). It also writes past its vertex array
-   when an element is declared twice. A file that starts with "ply" is read here line by line
-   as Assimp would (the header, and an ASCII file's body too): NULL when Assimp can read it
-   safely or it is not a PLY file (Assimp reports the rest), else why not. */
-static const char *ply_header_problem(const char *file) {
-    FILE *f = fopen(file, "rb");
-    if (!f) return NULL;
-    int c = 0, ply = 1;
-    for (int k = 0; k < 3 && ply; ++k) {
-        c = fgetc(f);
-        ply = c != EOF && (c | 0x20) == "ply"[k];
-    }
-    if (!ply) {
-        fclose(f);
-        return NULL;
-    }
-    rewind(f);
-    const char *why = NULL;
-    int found = 0, binary = 0, nnames = 0;
-    char word[40], first[40], names[64][40];
-    c = fgetc(f);
-    while (!why && c != EOF && !(found && binary)) {
-        if (ply_line_end(c)) { /* Assimp's skip to the next \n */
-            while (c != EOF && c != '\n') c = fgetc(f);
-            if (c == EOF) {
-                why = "PLY text Assimp would read past the end of the file (a line starting on \\r, \\f or NUL, and no \\n after it)";
-                break;
-            }
-            c = fgetc(f);
-        }
-        /* one line, to its terminator: its first word, and the word after format or element */
-        int nword = 0;
-        size_t n = 0;
-        first[0] = '\0';
-        for (;;) {
-            int end = c == EOF || ply_line_end(c);
-            if (!end && c != ' ' && c != '\t') {
-                if (n < sizeof word - 1) word[n++] = (char)c;
-                c = fgetc(f);
-                continue;
-            }
-            if (n && !found) {
-                word[n] = '\0';
-                if (nword == 0) {
-                    memcpy(first, word, n + 1);
-                } else if (nword == 1 && !strcmp(first, "format")) {
-                    binary = !strncmp(word, "binary", 6);
-                } else if (nword == 1 && !strcmp(first, "element")) {
-                    for (int e = 0; e < nnames && !why; ++e)
-                        if (!strcmp(names[e], word)) why = "PLY header declares an element twice";
-                    if (nnames < 64) memcpy(names[nnames++], word, n + 1);
-                }
-            }
-            if (n) ++nword;
-            n = 0;
-            if (end) break;
-            c = fgetc(f);
-        }
-        if (!strcmp(first, "end_header")) found = 1;
-        if (c != EOF) c = fgetc(f); /* the terminator */
-    }
-    fclose(f);
-    if (!why && !found) why = "PLY header without an end_header line";
-    return why;
-}
-
-/* What in a validated scene would fail an assertion of Assimp 5.2's post-processing (NULL
-   when nothing): Triangulate asserts that a mesh flagged as holding polygons has a face of
-   more than three vertices. */
-static const char *assimp_scene_problem(const struct aiScene *as) {
-    for (unsigned k = 0; k < as->mNumMeshes; ++k) {
-        const struct aiMesh *m = as->mMeshes[k];
-        if (!m || !(m->mPrimitiveTypes & aiPrimitiveType_POLYGON)) continue;
-        unsigned f = 0;
-        while (f < m->mNumFaces && m->mFaces[f].mNumIndices <= 3) ++f;
-        if (f == m->mNumFaces) return "a mesh is flagged as holding polygons but has none (corrupt faces)";
-    }
-    return NULL;
-}
-
 static hz_status build_mesh(surf_scene *ss, sshape *sh, const shape *sp, int i, const xform *x,
                             const xform *inv, hz_error *err) {
     sh->kind = KIND_MESH;
@@ -352,46 +148,10 @@ static hz_status build_mesh(surf_scene *ss, sshape *sh, const shape *sp, int i, 
         hz_errorf(err, HZ_ERR_INVALID, "shapes[%d]: mesh has no file", i);
         return HZ_ERR_INVALID;
     }
-    /* Assimp reads uninitialised memory when handed a folder: check the file first */
-    struct stat fst;
-    const char *why = NULL;
-    if (stat(file, &fst) != 0) why = strerror(errno);
-    else if (!S_ISREG(fst.st_mode)) why = "not a regular file";
-    else why = ply_header_problem(file);
-    if (why) {
-        hz_errorf(err, HZ_ERR_INVALID, "%s: cannot read mesh: %s", file, why);
-        return HZ_ERR_INVALID;
-    }
-    /* ValidateDataStructure runs first and rejects out-of-range indices: without it a
-       truncated binary PLY crashes Assimp 5.2's later steps. The other steps run apart, once
-       the scene passed the checks that those steps assert (Assimp aborts on a failed one). */
-    const struct aiScene *as = aiImportFile(file, aiProcess_ValidateDataStructure);
-    if (as && (why = assimp_scene_problem(as)) != NULL) {
-        aiReleaseImport(as);
-        hz_errorf(err, HZ_ERR_INVALID, "%s: cannot read mesh: %s", file, why);
-        return HZ_ERR_INVALID;
-    }
-    if (as) as = aiApplyPostProcessing(as, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
-                                               aiProcess_PreTransformVertices);
-    if (!as) {
-        why = aiGetErrorString();
-        hz_errorf(err, HZ_ERR_INVALID, "%s: cannot read mesh: %s", file, why && *why ? why : "unknown error");
-        return HZ_ERR_INVALID;
-    }
-    /* count what will be kept: the triangles of every mesh, and those meshes' vertices */
-    size_t nv = 0, nt = 0;
-    int normals = 0;
-    for (unsigned k = 0; k < as->mNumMeshes; ++k) {
-        const struct aiMesh *m = as->mMeshes[k];
-        if (!mesh_has_triangles(m)) continue;
-        size_t tris = 0;
-        for (unsigned f = 0; f < m->mNumFaces; ++f) tris += m->mFaces[f].mNumIndices == 3;
-        if (!tris) continue;
-        nt += tris;
-        nv += m->mNumVertices;
-        normals |= m->mNormals != NULL;
-    }
-    hz_status st = HZ_OK;
+    mesh_import mi;
+    hz_status st = mesh_open(&mi, file, err);
+    if (st != HZ_OK) return st;
+    size_t nv = mi.nv, nt = mi.nt;
     if (nt == 0) {
         hz_errorf(err, HZ_ERR_INVALID, "%s: mesh holds no triangles", file);
         st = HZ_ERR_INVALID;
@@ -412,60 +172,16 @@ static hz_status build_mesh(surf_scene *ss, sshape *sh, const shape *sp, int i, 
         if (st == HZ_OK) { hz_errorf(err, HZ_ERR_NOMEM, "%s: embree: cannot allocate the mesh", file); st = HZ_ERR_NOMEM; }
         goto done;
     }
-    if (normals && !(sh->vn = mem_calloc(nv * 3, sizeof(float)))) {
+    if (mi.normals && !(sh->vn = mem_calloc(nv * 3, sizeof(float)))) {
         hz_errorf(err, HZ_ERR_NOMEM, "%s: out of memory for vertex normals", file);
         st = HZ_ERR_NOMEM;
         goto done;
     }
     sh->v = vb;
     sh->idx = ib;
-    sh->bounds = box_empty();
-    size_t vbase = 0, t = 0;
-    for (unsigned k = 0; k < as->mNumMeshes; ++k) {
-        const struct aiMesh *m = as->mMeshes[k];
-        if (!mesh_has_triangles(m)) continue;
-        size_t tris = 0;
-        for (unsigned f = 0; f < m->mNumFaces; ++f) tris += m->mFaces[f].mNumIndices == 3;
-        if (!tris) continue;
-        for (unsigned j = 0; j < m->mNumVertices; ++j) {
-            const struct aiVector3D *a = &m->mVertices[j];
-            vec3 p = xf_point(x, v3(a->x, a->y, a->z));
-            if (!v3_finite(p)) {
-                hz_errorf(err, HZ_ERR_INVALID, "%s: mesh has a non-finite vertex", file);
-                st = HZ_ERR_INVALID;
-                goto done;
-            }
-            float *o = vb + 3 * (vbase + j);
-            o[0] = p.x; o[1] = p.y; o[2] = p.z;
-            sh->bounds = box_grow(sh->bounds, p);
-            if (sh->vn && m->mNormals) {
-                const struct aiVector3D *b = &m->mNormals[j];
-                vec3 n = xf_normal(inv, v3(b->x, b->y, b->z));
-                float l = v3_len(n);
-                if (l > 0 && isfinite(l)) {
-                    n = v3_scale(n, 1.0f / l);
-                    float *on = sh->vn + 3 * (vbase + j);
-                    on[0] = n.x; on[1] = n.y; on[2] = n.z;
-                }
-            }
-        }
-        for (unsigned f = 0; f < m->mNumFaces; ++f) {
-            const struct aiFace *fc = &m->mFaces[f];
-            if (fc->mNumIndices != 3) continue;
-            for (int c = 0; c < 3; ++c) {
-                if (fc->mIndices[c] >= m->mNumVertices) {
-                    hz_errorf(err, HZ_ERR_INVALID, "%s: mesh has a vertex index out of range", file);
-                    st = HZ_ERR_INVALID;
-                    goto done;
-                }
-                ib[3 * t + (size_t)c] = (unsigned)(vbase + fc->mIndices[c]);
-            }
-            ++t;
-        }
-        vbase += m->mNumVertices;
-    }
+    st = mesh_fill(&mi, file, x, inv, vb, ib, sh->vn, &sh->bounds, err);
 done:
-    aiReleaseImport(as);
+    mesh_close(&mi);
     return st;
 }
 
