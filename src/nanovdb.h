@@ -1,6 +1,6 @@
 /* nanovdb: NanoVDB grids (.nvdb) read through PNanoVDB: density, temperature/emission and
    velocity grids, with trilinear sampling and conservative range(box) from the tree's
-   per-node min/max; plus the blackbody colour table used by temperature emission.
+   per-node min/max.
 
    Files: a sequence of segments (16-byte header, per grid 176 bytes of metadata and its
    name, then the grid blobs), codecs none (memory-mapped, never copied), ZIP (zlib) and
@@ -135,18 +135,5 @@ void nvdb_dens_close(dens_field *f);
 /* NaN/infinite voxels of f's grid that read as 0; the loader warns when > 0. */
 long long nvdb_nan_count(const dens_field *f);
 long long nvdb_negative_count(const dens_field *f);
-
-/* ---- blackbody emission */
-
-/* Linear Rec.709 RGB of a blackbody at `kelvin`, normalised to unit luminance
-   (0.2126 R + 0.7152 G + 0.0722 B = 1), so that emission = scale · nvdb_blackbody(T) and
-   `scale` alone sets brightness. From a table of Planck's law integrated against the CIE
-   1931 2° colour matching functions (Wyman, Sloan & Shirley's analytic fit), converted
-   XYZ → linear sRGB and clipped to the gamut (negative channels set to 0, then
-   renormalised); 1000 K .. 40000 K, interpolated in mired; below 1000 K the 1000 K colour,
-   above 40000 K the 40000 K colour; T <= 0 or NaN gives (0, 0, 0). */
-vec3 nvdb_blackbody(float kelvin);
-/* The same without the table (slow; for tests). */
-vec3 nvdb_blackbody_exact(double kelvin);
 
 #endif

@@ -4,6 +4,8 @@
 #include <math.h>
 
 #include "volume.h"
+#include "error.h"
+#include "blackbody.h"
 #include "nanovdb.h"
 
 void vol_range_local(const volume *v, box3 b, float *lo, float *hi) {
@@ -16,7 +18,7 @@ void vol_range_local(const volume *v, box3 b, float *lo, float *hi) {
 vec3 vol_emission_local(const volume *v, vec3 q) {
     switch (v->emit.type) {
     case EMIT_COLOR: return v->emit_radiance;
-    case EMIT_BLACKBODY: return v3_scale(nvdb_blackbody(vol_kelvin(v, nvdb_grid_sample(v->emit_grid, q))), v->emit.scale);
+    case EMIT_BLACKBODY: return v3_scale(bb_rgb(vol_kelvin(v, nvdb_grid_sample(v->emit_grid, q))), v->emit.scale);
     case EMIT_GRID: return v3_scale(v->emit.color, nvdb_grid_sample(v->emit_grid, q) * v->emit.scale);
     default: return v3s(0);
     }

@@ -7,6 +7,7 @@
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
+#include "blackbody.h"
 #include "nanovdb.h"
 #include "nvdb_write.h"
 #include "scene.h"
@@ -151,7 +152,7 @@ static void emission_furnace(const char *kind, const char *mode, double g) {
                  "\"density\":{\"type\":\"nanovdb\",\"file\":\"%s\"},"
                  "\"emission\":{\"grid\":\"temperature\",\"mode\":\"blackbody\",\"scale\":1.5}",
                  furnace_grids());
-        vec3 bb = nvdb_blackbody(3000);
+        vec3 bb = bb_rgb(3000);
         Le[0] = 1.5 * bb.x;
         Le[1] = 1.5 * bb.y;
         Le[2] = 1.5 * bb.z;

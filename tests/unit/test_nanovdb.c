@@ -9,6 +9,7 @@
 #include <blosc.h>
 #include <zlib.h>
 #include "density.h"
+#include "blackbody.h"
 #include "nanovdb.h"
 #include "rng.h"
 #include "testlib.h"
@@ -671,17 +672,17 @@ int main(void) {
 
     /* ---- blackbody: unit luminance; 6500 K near white; 2000 K reddish; table == exact */
     {
-        vec3 w = nvdb_blackbody(6500), r2 = nvdb_blackbody(2000), b = nvdb_blackbody(20000);
+        vec3 w = bb_rgb(6500), r2 = bb_rgb(2000), b = bb_rgb(20000);
         CHECK(fabsf(v3_lum(w) - 1) < 1e-3f && fabsf(v3_lum(r2) - 1) < 1e-3f && fabsf(v3_lum(b) - 1) < 1e-3f,
               "luminances %g %g %g", v3_lum(w), v3_lum(r2), v3_lum(b));
         CHECK(fabsf(w.x - 1) < 0.06f && fabsf(w.y - 1) < 0.06f && fabsf(w.z - 1) < 0.06f, "6500 K is (%g %g %g), not near white", w.x, w.y, w.z);
         CHECK(r2.x > r2.y && r2.y > r2.z, "2000 K is (%g %g %g), not reddish", r2.x, r2.y, r2.z);
         CHECK(b.z > b.y && b.y > b.x, "20000 K is (%g %g %g), not bluish", b.x, b.y, b.z);
-        vec3 z = nvdb_blackbody(0), zn = nvdb_blackbody(-5), nn = nvdb_blackbody(NAN);
+        vec3 z = bb_rgb(0), zn = bb_rgb(-5), nn = bb_rgb(NAN);
         CHECK(v3_is_zero(z) && v3_is_zero(zn) && v3_is_zero(nn), "T <= 0 is not black");
         float worst = 0;
         for (float t = 1000; t <= 40000; t *= 1.0137f) {
-            vec3 a = nvdb_blackbody(t), e = nvdb_blackbody_exact(t);
+            vec3 a = bb_rgb(t), e = bb_rgb_exact(t);
             worst = fmaxf(worst, fmaxf(fabsf(a.x - e.x), fmaxf(fabsf(a.y - e.y), fabsf(a.z - e.z))));
         }
         CHECK(worst < 5e-3f, "blackbody table off the exact integral by %g", worst);

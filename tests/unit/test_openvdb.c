@@ -16,6 +16,7 @@
 
 #include "density.h"
 #include "mem.h"
+#include "blackbody.h"
 #include "nanovdb.h"
 #include "nvdb_write.h"
 #include "openvdb.h"
@@ -412,7 +413,7 @@ static void blackbody(void) {
     CHECK(a && b, "blackbody renders failed");
     if (a && b) {
         /* an opaque slab (optical depth 40) of albedo 0: radiance Le = 2 blackbody(3000 K) */
-        vec3 le = v3_scale(nvdb_blackbody_exact(3000.0), 2);
+        vec3 le = v3_scale(bb_rgb_exact(3000.0), 2);
         double m[3], se[3];
         for (int c = 0; c < 3; ++c) film_mean(a, c, &m[c], &se[c]);
         CHECK(fabs(m[0] - le.x) < 2e-3 * le.x && fabs(m[1] - le.y) < 2e-3 * le.y && fabs(m[2] - le.z) < 2e-3 * le.z + 1e-4,
