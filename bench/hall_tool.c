@@ -6,6 +6,7 @@
 #include <string.h>
 #include "haze/haze.h"
 #include "accel.h"
+#include "scene.h"
 #include "film.h"
 
 static int usage(void) {
@@ -57,8 +58,8 @@ static int rmse(const char *img, const char *ref) {
     int w0, h0, w1, h1;
     float *a, *b;
     hz_error err;
-    if (image_read_exr(img, names, 4, &w0, &h0, &a, &err) != HZ_OK ||
-        image_read_exr(ref, names, 4, &w1, &h1, &b, &err) != HZ_OK) {
+    if (exrio_read(img, names, 4, &w0, &h0, &a, &err) != HZ_OK ||
+        exrio_read(ref, names, 4, &w1, &h1, &b, &err) != HZ_OK) {
         fprintf(stderr, "hall_tool: %s\n", err.message);
         return 2;
     }

@@ -214,7 +214,8 @@ int main(int argc, char **argv) {
             p.threshold = Ts[ti] > 0 ? Ts[ti] : p.threshold;
             hz_error err;
             oct_free(&a->oct);
-            if (oct_build(&a->oct, sc, a, &p, 0, &err) != HZ_OK) {
+            accel_input in = {sc->volumes, sc->nvolumes, {sc->cam.shutter[0], sc->cam.shutter[1]}, sc->path};
+            if (oct_build(&a->oct, &in, a, &p, 0, &err) != HZ_OK) {
                 fprintf(stderr, "octree_costs: %s\n", err.message);
                 continue;
             }

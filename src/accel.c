@@ -7,6 +7,7 @@
 #include <time.h>
 #include "clock.h"
 #include "mem.h"
+#include "error.h"
 #include "accel.h"
 #include "octcost.h"
 #include "volume.h"
@@ -59,29 +60,23 @@ int walk_next(walker *w, seg *s) {
     }
 }
 
-/* "12.3 MiB", or bytes below one MiB. */
-static void format_bytes(char *buf, size_t cap, size_t n) {
-    if (n < ((size_t)1 << 20)) snprintf(buf, cap, "%zu bytes", n);
-    else snprintf(buf, cap, "%.1f MiB", (double)n / (1024.0 * 1024.0));
-}
-
-hz_status accel_build_one(hz_scene *s, int i, int threads, aggregate *a, hz_error *err) {
+hz_status accel_build(aggregate *a, const accel_input *in, int i, const char *name, int accel,
+                      const motion *frame, const octree_params *op, int grid_resolution, int threads,
+                      hz_error *err) {
     a->index = i;
-    a->name = s->aggregate_names[i];
-    a->accel = s->render.accel;
+    a->name = name;
+    a->accel = accel;
     a->bounds = box_empty();
-    a->frame = NULL;
-    if (a->accel == ACCEL_OCTREE && s->aggregate_octree && s->aggregate_octree[i].space == SPACE_CAMERA)
-        a->frame = &s->cam.xf;
+    a->frame = frame;
     int n = 0;
-    for (int v = 0; v < s->nvolumes; ++v) n += s->volumes[v].aggregate == i;
+    for (int v = 0; v < in->nvolumes; ++v) n += in->volumes[v].aggregate == i;
     a->volumes = mem_alloc(sizeof *a->volumes * (size_t)(n ? n : 1));
     if (!a->volumes) {
-        hz_errorf(err, HZ_ERR_NOMEM, "%s: out of memory building aggregate \"%s\"", s->path, a->name);
+        hz_errorf(err, HZ_ERR_NOMEM, "%s: out of memory building aggregate \"%s\"", in->path, a->name);
         return HZ_ERR_NOMEM;
     }
-    for (int v = 0; v < s->nvolumes; ++v) {
-        const volume *vol = &s->volumes[v];
+    for (int v = 0; v < in->nvolumes; ++v) {
+        const volume *vol = &in->volumes[v];
         if (vol->aggregate != i) continue;
         a->volumes[a->nvolumes++] = (uint32_t)v;
         a->bounds = box_union(a->bounds, vol->world_bounds);
@@ -91,43 +86,12 @@ hz_status accel_build_one(hz_scene *s, int i, int threads, aggregate *a, hz_erro
     double t0 = now_seconds();
     hz_status st = HZ_OK;
     if (a->nvolumes > 0 && a->accel == ACCEL_OCTREE)
-        st = oct_build(&a->oct, s, a, &s->aggregate_octree[i], threads, err);
+        st = oct_build(&a->oct, in, a, op, threads, err);
     else if (a->nvolumes > 0 && a->accel == ACCEL_GRID)
-        st = grid_build(&a->grid, s, a, s->render.grid_resolution, threads, err);
+        st = grid_build(&a->grid, in, a, grid_resolution, threads, err);
     if (st != HZ_OK) return st;
-    if (a->accel == ACCEL_OCTREE && a->nvolumes > 0 && a->oct.model.budget_bound) {
-        oct_stats o;
-        oct_info(&a->oct, &o);
-        char budget[32], used[32];
-        format_bytes(budget, sizeof budget, a->oct.model.max_bytes);
-        format_bytes(used, sizeof used, o.bytes);
-        scene_warn(s,
-                   "%s: aggregate \"%s\": octree.max_bytes (%s%s) bound its octree: %u nodes kept (%s) of "
-                   "more than %llu the %s would explore; a larger octree.max_bytes (or --memory-limit) lets it "
-                   "split further",
-                   s->path ? s->path : "scene", a->name, budget,
-                   a->oct.model.default_budget ? ", the default: 1/16 of the memory limit, at most 256 MiB" : "",
-                   o.nodes, used, (unsigned long long)a->oct.model.wanted_nodes,
-                   a->oct.model.automatic ? "cost model" : "split rule");
-    }
     if (a->nvolumes == 0) a->accel = ACCEL_NONE; /* nothing to walk */
     a->build_seconds = now_seconds() - t0;
-    s->build_seconds += a->build_seconds;
-    return HZ_OK;
-}
-
-hz_status accel_build_all(hz_scene *s, int threads, hz_error *err) {
-    s->aggregates = mem_calloc((size_t)s->naggregates, sizeof *s->aggregates);
-    if (!s->aggregates) {
-        hz_errorf(err, HZ_ERR_NOMEM, "%s: out of memory allocating aggregates", s->path);
-        return HZ_ERR_NOMEM;
-    }
-    motion_prepare(&s->cam.xf);
-    for (int v = 0; v < s->nvolumes; ++v) vol_set_shutter(&s->volumes[v], s->cam.shutter[0], s->cam.shutter[1]);
-    for (int i = 0; i < s->naggregates; ++i) {
-        hz_status st = accel_build_one(s, i, threads, &s->aggregates[i], err);
-        if (st != HZ_OK) return st;
-    }
     return HZ_OK;
 }
 

@@ -5,20 +5,28 @@
 #define HZ_ACCEL_H
 
 #include <stdint.h>
-#include "scene.h"
+#include "haze/haze.h"
+#include "segment.h"
+#include "vec.h"
+#include "xform.h"
 
-/* One piece of a ray on which the summed extinction of the class lies in [min, maj]. */
-typedef struct seg {
-    float t0, t1;          /* ray parameter range, t0 < t1 */
-    float maj, min;        /* majorant and minorant of summed extinction (1/unit) */
-    const uint32_t *vols;  /* volumes that can be non-zero here (scene volume indices) */
-    uint32_t nvols;
-    float time;            /* the ray's time, where the volumes are (vol_extinction) */
-} seg;
+enum { ACCEL_OCTREE = 0, ACCEL_GRID = 1, ACCEL_NONE = 2 }; /* what an aggregate is walked with */
 
 #include "octree.h"
 #include "grid.h"
 
+struct volume;
+
+/* What building an aggregate's structure reads: the volumes (an array that
+   volume.aggregate indexes into aggregates), the shutter, and a name for messages. */
+typedef struct accel_input {
+    const struct volume *volumes;  /* every volume, members or not (indices as in seg.vols) */
+    int nvolumes;
+    float shutter[2];              /* open, close (shutter units): rays live in it */
+    const char *path;              /* the scene's file, for messages, or NULL */
+} accel_input;
+
+typedef struct aggregate aggregate;
 struct aggregate {
     int index;
     const char *name;          /* points into scene aggregate_names */
@@ -60,13 +68,14 @@ int walk_next(walker *w, seg *s);
 /* Inner nodes the walk descended so far (an octree's; 0 for the others). */
 static inline uint32_t walk_descents(const walker *w) { return w->kind == ACCEL_OCTREE ? w->u.oct.descents : 0; }
 
-/* Builds every aggregate of the scene with its accel (threads: 0 = all cores). Prepares the
-   camera's motion first and narrows moving volumes' bounds to the shutter (vol_set_shutter). */
-hz_status accel_build_all(hz_scene *s, int threads, hz_error *err);
-/* Builds aggregate i of s into *a (zeroed by the caller) from the volumes as they are, with
-   the camera's motion prepared and the shutter set (accel_build_all's first steps). On
-   failure *a still needs accel_free. */
-hz_status accel_build_one(hz_scene *s, int i, int threads, aggregate *a, hz_error *err);
+/* Builds aggregate i (its index in the volumes' `aggregate`) into *a (zeroed by the caller)
+   over the members among in->volumes, prepared and with the shutter set, walked by accel
+   (ACCEL_*); an octree is built with op in the rigid frame of `frame` (NULL: the world; a
+   camera-space octree: the camera's motion), a grid at grid_resolution cells per axis
+   (threads: 0 = all cores). No members: ACCEL_NONE. On failure *a still needs accel_free. */
+hz_status accel_build(aggregate *a, const accel_input *in, int i, const char *name, int accel,
+                      const motion *frame, const octree_params *op, int grid_resolution, int threads,
+                      hz_error *err);
 void accel_free(aggregate *a);
 
 /* Adds the accel's facts ("octree": {...} or "grid": {...}) to a haze-info JSON object. */

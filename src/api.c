@@ -208,7 +208,7 @@ hz_status api_scene_finish(hz_scene *s, const hz_overrides *ov, hz_error *err) {
         for (int k = 0; k < v->nlights; ++k) v->linked[v->lights[k]] = 1;
     }
     s->load_seconds += now_seconds() - t0;
-    if (st == HZ_OK) st = accel_build_all(s, api_build_threads(s), err);
+    if (st == HZ_OK) st = scene_build_aggregates(s, api_build_threads(s), err);
     if (st == HZ_OK && (st = surf_build(&s->surfaces, s, err)) != HZ_OK) {
         char msg[sizeof err->message];
         snprintf(msg, sizeof msg, "%s", err->message);
@@ -316,6 +316,8 @@ void api_scene_clear(hz_scene *s) {
     light_free_all(s);
     surf_free(s->surfaces);
     s->surfaces = NULL;
+    if (s->film) film_free(s->film);
+    s->film = NULL;
     scene_free_contents(s); /* keeps the API's fields */
     atomic_store(&s->stop_render, 0);
 }

@@ -4,7 +4,7 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
-#include "film.h"
+#include "exrio.h"
 #include "sampling.h"
 #include "scene.h"
 
@@ -132,7 +132,7 @@ hz_status env_load(env_map **out, const char *path, float scale, const xform *to
     int w, h;
     float *rgb;
     *out = NULL;
-    hz_status st = image_read_exr(path, names, 3, &w, &h, &rgb, err);
+    hz_status st = exrio_read(path, names, 3, &w, &h, &rgb, err);
     if (st != HZ_OK) return st;
     return build(out, w, h, rgb, scale, to_world, path, err);
 }

@@ -27,7 +27,7 @@ typedef struct env_map {
     float det_local;     /* |det| of to_local's linear part: the solid-angle Jacobian's numerator */
 } env_map;
 
-/* Reads path's R, G, B channels (image_read_exr), multiplies them by scale and builds the
+/* Reads path's R, G, B channels (exrio_read), multiplies them by scale and builds the
    sampling distribution; to_world (light-to-world, invertible) may be NULL for identity.
    Errors name the file. */
 hz_status env_load(env_map **out, const char *path, float scale, const xform *to_world, hz_error *err);

@@ -1,4 +1,5 @@
-/* error: the library's one-line error messages (hz_error) and the names of its statuses. */
+/* error: the library's one-line error messages (hz_errorf into an hz_error); hz_status_name and
+   hz_version, defined beside it, are public (haze.h). */
 #ifndef HZ_ERROR_H
 #define HZ_ERROR_H
 

@@ -12,9 +12,7 @@
 
 #include "scene.h"
 
-const char *const film_compression_names[FILM_COMPRESSIONS] = {
-    "zip", "none", "rle", "zips", "piz", "pxr24", "b44", "b44a", "dwaa", "dwab",
-};
+_Static_assert(FILM_DEEP_MAX == HZ_DEEP_MAX, "render.deep_samples's bound (scene.h) is the film's");
 
 /* The summed AOVs in the order of their bits, with the channel suffixes each one adds. */
 static const struct {

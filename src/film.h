@@ -16,6 +16,7 @@
 #include <stdint.h>
 
 #include "haze/haze.h"
+#include "exrio.h"
 
 #define FILM_MAX_CHANNELS 48
 #define FILM_RGBA 4  /* channels 0..3 are R, G, B, A */
@@ -133,18 +134,6 @@ int film_deep_samples(const film *f, size_t p, float (*out)[6]);
    split where every pixel has all its samples in one film, x + 0 == x keeps it bitwise. */
 void film_add(film *dst, const film *src);
 
-/* Output options of the EXR (render.exr). Zero is the default: float, ZIP. */
-enum { FILM_EXR_FLOAT = 0, FILM_EXR_HALF = 1 };
-enum {
-    FILM_ZIP = 0, FILM_NONE, FILM_RLE, FILM_ZIPS, FILM_PIZ, FILM_PXR24, FILM_B44, FILM_B44A,
-    FILM_DWAA, FILM_DWAB, FILM_COMPRESSIONS
-};
-/* Its names, in the order of the enum ("zip", "none", ...). */
-extern const char *const film_compression_names[FILM_COMPRESSIONS];
-/* Whether the OpenEXRCore haze runs with writes that compression (DWA came in 3.1.10); else
-   0 with the library's version in version[32]. */
-int film_compression_available(int compression, char version[32]);
-
 /* Image output (image_io.c). meta_* go into the EXR header. */
 typedef struct image_meta {
     const char *scene;       /* scene file name */
@@ -153,9 +142,9 @@ typedef struct image_meta {
     double render_seconds;
     int spp_target;          /* samples per pixel asked for; 0: not recorded */
     int stopped;             /* 1: the render stopped early (haze:complete 0) */
-    int exr_type;            /* FILM_EXR_*: colour channels as float or half (depth, counts
+    int exr_type;            /* EXRIO_FLOAT, EXRIO_HALF: colour channels as float or half (depth, counts
                                 and spp stay float) */
-    int compression;         /* FILM_ZIP, ... */
+    int compression;         /* EXRIO_ZIP, ... */
     double noise_target;     /* render.noise_target, 0 when off (haze:noise_target) */
 } image_meta;
 
@@ -169,15 +158,4 @@ hz_status film_write_exr(film *f, const image_meta *m, const char *path, hz_erro
 /* Opaque sRGB 8-bit RGB preview PNG through stb_image_write, clamped (alpha lives in the
    EXR); also through a temporary name, and safe while workers render. */
 hz_status film_write_png(film *f, const char *path, hz_error *err);
-/* Reads back an EXR's channels (for tests and environment maps): allocates *pixels as
-   width·height·nchannels floats in the order of names[]; missing channels are an error. */
-hz_status image_read_exr(const char *path, const char *const *names, int nnames, int *width,
-                         int *height, float **pixels, hz_error *err);
-/* HZ_OK when path is a regular file holding an EXR image with channels R, G and B whose every
-   chunk of every channel (A and AOV layers too, where present) decodes; else why not. */
-hz_status image_check_exr(const char *path, hz_error *err);
-/* What an EXR's haze attributes say of its render: spp reached and asked for (-1 when not
-   recorded) and whether it is complete (1 when not recorded). */
-hz_status image_exr_progress(const char *path, int *spp, int *spp_target, int *complete, hz_error *err);
-
 #endif

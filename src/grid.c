@@ -7,6 +7,7 @@
 #include <string.h>
 #include <unistd.h>
 #include "mem.h"
+#include "error.h"
 #include "accel.h"
 #include "listpool.h"
 #include "volume.h"
@@ -50,7 +51,7 @@ static float round_down(double x) {
 /* ---------------------------------------------------------------- build */
 
 typedef struct build_ctx {
-    const hz_scene *s;
+    const accel_input *s;
     grid_accel *g;
     const size_t *start;  /* CSR: candidates of cell c are cand[start[c] .. start[c + 1]) */
     uint32_t *cand;       /* filtered in place to the volumes that may be non-zero */
@@ -100,7 +101,7 @@ static void *worker(void *p) {
     }
 }
 
-hz_status grid_build(grid_accel *g, const hz_scene *s, const aggregate *a, int resolution, int threads,
+hz_status grid_build(grid_accel *g, const accel_input *s, const aggregate *a, int resolution, int threads,
                      hz_error *err) {
     memset(g, 0, sizeof *g);
     g->bounds = a->bounds;

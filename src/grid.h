@@ -5,11 +5,11 @@
 #include <stddef.h>
 #include <stdint.h>
 #include "haze/haze.h"
-#include "scene.h"
+#include "segment.h"
 #include "vec.h"
 
 struct aggregate;
-struct seg;
+struct accel_input;
 
 #define GRID_MAX_RES 1024 /* cells per axis; 1024^3 cells would already be 30 GB */
 #define GRID_BYTES_PER_CELL (RAY_CLASSES * 8 + 4)
@@ -45,7 +45,7 @@ typedef struct grid_stats {
     double mean_volumes_per_cell;
 } grid_stats;
 
-hz_status grid_build(grid_accel *g, const struct hz_scene *s, const struct aggregate *a, int resolution,
+hz_status grid_build(grid_accel *g, const struct accel_input *s, const struct aggregate *a, int resolution,
                      int threads, hz_error *err);
 void grid_free(grid_accel *g);
 void grid_walk_begin(grid_walk *w, const grid_accel *g, const ray3 *r, float tmin, float tmax, int cls,

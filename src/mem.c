@@ -11,7 +11,7 @@
 
 /* Every block is TRAILER bytes longer than asked for, and its last TRAILER usable bytes (past
    what the caller may touch) say which account paid and how much: the caller's pointer is
-   malloc's own, so a block given to free() by a caller that got it from haze (image_read_exr's
+   malloc's own, so a block given to free() by a caller that got it from haze (exrio_read's
    pixels) still frees, as before accounts, only without giving its bytes back. The count is of
    the bytes asked of malloc, not of its usable size, which can differ by a few bytes with the
    heap's state (realloc in place): so a context's count is exact, the same for the same work.

@@ -5,7 +5,7 @@
 #ifndef HZ_OCTCOST_H
 #define HZ_OCTCOST_H
 
-#include "scene.h"
+#include "volume.h"
 
 /* The compiled-in constants, each a ray's cost in leaf segments. */
 typedef struct octcost_consts {

@@ -9,6 +9,7 @@
 #include <string.h>
 #include <unistd.h>
 #include "mem.h"
+#include "error.h"
 #include "accel.h"
 #include "listpool.h"
 #include "octcost.h"
@@ -243,7 +244,7 @@ typedef struct lvl_out {
 } lvl_out;
 
 typedef struct build_ctx {
-    const hz_scene *s;
+    const accel_input *s;
     oct_tree *t;              /* the nodes' bounds and spans go straight into it */
     float *lcost;             /* per node id: cost as a leaf (bstate.lcost) */
     const member *mem;        /* per scene volume (members filled) */
@@ -289,7 +290,7 @@ static double effective_chord(double c, double m) {
 
 static int eval_node(build_ctx *x, int tid, size_t i) {
     const lvl_node *nd = &x->in[i];
-    const hz_scene *s = x->s;
+    const accel_input *s = x->s;
     oct_tree *t = x->t;
     const box3 box = oct_cell_box(t, nd->c, x->depth);
     ubuf *b = &x->bufs[tid];
@@ -708,8 +709,8 @@ static void lookahead(const oct_tree *t, bstate *b, const lvl_node *in, lvl_out 
 
 /* Each member's support in build space over the shutter and, when it moves there, its
    heap of per-bin swept boxes; the root box (their union) through *root. 0: out of memory. */
-static int prepare_members(const hz_scene *s, const aggregate *a, const motion *frame, member *mem, box3 *root) {
-    float sh0 = s->cam.shutter[0], sh1 = s->cam.shutter[1];
+static int prepare_members(const accel_input *s, const aggregate *a, const motion *frame, member *mem, box3 *root) {
+    float sh0 = s->shutter[0], sh1 = s->shutter[1];
     *root = box_empty();
     for (int m = 0; m < a->nvolumes; ++m) {
         const volume *v = &s->volumes[a->volumes[m]];
@@ -760,11 +761,11 @@ static void free_members(const aggregate *a, member *mem) {
 #define NOMEM_HINT "out of memory (a smaller octree.max_bytes or octree.max_depth needs less)"
 #define TOO_MANY "too many nodes (more than 2^31); lower octree.max_bytes or octree.max_depth"
 
-hz_status oct_build(oct_tree *t, const hz_scene *s, const aggregate *a, const octree_params *p, int threads,
+hz_status oct_build(oct_tree *t, const accel_input *s, const aggregate *a, const octree_params *p, int threads,
                     hz_error *err) {
     memset(t, 0, sizeof *t);
-    t->shutter[0] = s->cam.shutter[0];
-    t->shutter[1] = s->cam.shutter[1];
+    t->shutter[0] = s->shutter[0];
+    t->shutter[1] = s->shutter[1];
     const motion *frame = a->frame;
     size_t nv = (size_t)(s->nvolumes > 0 ? s->nvolumes : 1);
     member *mem = mem_calloc(nv, sizeof *mem);

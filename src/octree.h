@@ -6,11 +6,24 @@
 #include <stddef.h>
 #include <stdint.h>
 #include "haze/haze.h"
-#include "scene.h"
+#include "segment.h"
 #include "vec.h"
 
 struct aggregate;
-struct seg;
+struct accel_input;
+
+enum { SPACE_WORLD = 0, SPACE_CAMERA = 1 };
+typedef struct octree_params {
+    int automatic;    /* 1: the cost model decides splits (octree.threshold "auto", the default) */
+    float threshold;  /* else T in the rule (max − min)·diag·span > T (octree.threshold N) */
+    int max_depth;    /* default 12 */
+    size_t max_bytes; /* node and list budget; 0: oct_default_max_bytes() (octree.max_bytes) */
+    int space;        /* SPACE_WORLD or SPACE_CAMERA */
+    int time_spans;   /* 1: nodes record when they are occupied (default); 0: every node spans
+                         the whole shutter, kept for measurement (octree.time_spans) */
+    int coalesce;     /* 1: walks coalesce segments and stop descents (default); 0: every leaf
+                         its own segment, kept for measurement (octree.coalesce) */
+} octree_params;
 
 #define OCT_MAX_DEPTH 20          /* deepest level octree_params.max_depth may ask for */
 #define OCT_LEAF 0x80000000u      /* link bit: the node is a leaf, the rest is a list offset */
@@ -136,7 +149,7 @@ typedef struct oct_stats {
 /* The budget octree.max_bytes defaults to: a sixteenth of the memory limit, at most 256 MiB. */
 size_t oct_default_max_bytes(void);
 
-hz_status oct_build(oct_tree *t, const struct hz_scene *s, const struct aggregate *a,
+hz_status oct_build(oct_tree *t, const struct accel_input *s, const struct aggregate *a,
                     const struct octree_params *p, int threads, hz_error *err);
 void oct_free(oct_tree *t);
 

@@ -21,9 +21,8 @@
 
 #include "openvdb.h"
 extern "C" {
+#include "error.h"
 #include "mem.h"
-/* error.c (declared in scene.h, which is C only) */
-void hz_errorf(hz_error *err, hz_status code, const char *fmt, ...);
 }
 
 struct ovdb_file {

@@ -596,9 +596,9 @@ hz_status hz_film_add(hz_scene *dst, const hz_scene *src, hz_error *err) {
 }
 
 hz_status hz_exr_check(const char *path, hz_error *err) {
-    hz_status st = image_check_exr(path, err);
+    hz_status st = exrio_check(path, err);
     int spp, target, complete;
-    if (st == HZ_OK) st = image_exr_progress(path, &spp, &target, &complete, err);
+    if (st == HZ_OK) st = exrio_progress(path, &spp, &target, &complete, err);
     if (st == HZ_OK && !complete) {
         hz_errorf(err, HZ_ERR_INVALID, "%s: a render stopped early: %d of %d samples per pixel", path, spp, target);
         st = HZ_ERR_INVALID;

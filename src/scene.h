@@ -10,25 +10,17 @@
 #include "xform.h"
 #include "density.h"
 #include "error.h"
+#include "volume.h"
+#include "accel.h"
 
-#define HZ_NAME_MAX 64
 #define HZ_LIGHTGROUPS_MAX 8   /* light groups with an AOV (render.aovs "lightgroup:NAME") */
+#define HZ_DEEP_MAX 64         /* most deep samples (bins) a pixel may keep (render.deep_samples) */
 #define HZ_LIGHTGROUP_NAME 17  /* a group's name: up to 16 letters, digits or '_', and NUL */
-#define HZ_MAX_MOTION 16 /* motion samples per object */
 
-/* Ray classes, each walking its own node bounds. */
-enum { RAY_CAMERA = 0, RAY_SHADOW = 1, RAY_INDIRECT = 2, RAY_CLASSES = 3 };
-#define VIS_CAMERA (1u << RAY_CAMERA)
-#define VIS_SHADOW (1u << RAY_SHADOW)
-#define VIS_INDIRECT (1u << RAY_INDIRECT)
-#define VIS_ALL (VIS_CAMERA | VIS_SHADOW | VIS_INDIRECT)
-
-enum { ACCEL_OCTREE = 0, ACCEL_GRID = 1, ACCEL_NONE = 2 };
 enum { ALPHA_DELTA = 0, ALPHA_RATIO = 1 };
 /* render.transmittance (an extension; track.h): the estimator of shadow, NEE and ratio-alpha
    transmittance (render.sampler's values are sampler.h's SAMPLER_*) */
 enum { TRANS_RATIO = 0, TRANS_MARCH = 1 };
-enum { SPACE_WORLD = 0, SPACE_CAMERA = 1 };
 /* render.light_sampling (an extension): how direct light is estimated */
 enum { LIGHTS_MIS = 0, LIGHTS_LIGHT = 1, LIGHTS_PHASE = 2 };
 /* render.volume_light_sampling (an extension; vlight.h): emission of volumes by the collision
@@ -49,18 +41,6 @@ enum {
     AOV_DENSITY_EVALS = 1u << 5,
     AOV_SPP = 1u << 6 /* samples per pixel, from the film's counts (adaptive sampling) */
 };
-
-typedef struct octree_params {
-    int automatic;    /* 1: the cost model decides splits (octree.threshold "auto", the default) */
-    float threshold;  /* else T in the rule (max − min)·diag·span > T (octree.threshold N) */
-    int max_depth;    /* default 12 */
-    size_t max_bytes; /* node and list budget; 0: oct_default_max_bytes() (octree.max_bytes) */
-    int space;        /* SPACE_WORLD or SPACE_CAMERA */
-    int time_spans;   /* 1: nodes record when they are occupied (default); 0: every node spans
-                         the whole shutter, kept for measurement (octree.time_spans) */
-    int coalesce;     /* 1: walks coalesce segments and stop descents (default); 0: every leaf
-                         its own segment, kept for measurement (octree.coalesce) */
-} octree_params;
 
 typedef struct render_params {
     int width, height;    /* pixels */
@@ -84,8 +64,8 @@ typedef struct render_params {
     double noise_target;         /* adaptive sampling: a pixel stops once the relative standard
                                     error of its mean is at most this (film_converged); 0: off */
     int min_spp;                 /* adaptive sampling: samples every pixel takes first */
-    int exr_type;                /* render.exr.type: FILM_EXR_FLOAT or FILM_EXR_HALF (film.h) */
-    int exr_compression;         /* render.exr.compression: FILM_ZIP, ... (film.h) */
+    int exr_type;                /* render.exr.type: EXRIO_FLOAT or EXRIO_HALF (exrio.h) */
+    int exr_compression;         /* render.exr.compression: EXRIO_ZIP, ... (exrio.h) */
     int deep;                    /* render.deep: also a deep image (film.h, OUT.deep.exr) */
     int deep_samples;            /* render.deep_samples: most deep samples (bins) a pixel keeps */
     int nlightgroups;            /* light groups with an AOV, in render.aovs order */
@@ -94,12 +74,6 @@ typedef struct render_params {
     int sampler;                 /* SAMPLER_* (sampler.h) */
     int transmittance;           /* TRANS_*: residual ratio tracking, or unbiased ray marching */
 } render_params;
-
-/* A transform that may move: n == 1 is static. Times increase. */
-typedef struct motion {
-    int n;
-    xf_sample s[HZ_MAX_MOTION];
-} motion;
 
 enum { CAM_PERSPECTIVE = 0, CAM_ORTHOGRAPHIC = 1 };
 /* camera.sensor_fit: which side of the image the sensor's width (or height) spans, as
@@ -161,53 +135,6 @@ typedef struct shape {
     unsigned visibility;               /* VIS_* */
 } shape;
 
-typedef struct aggregate aggregate; /* accel.h */
-
-enum { EMIT_NONE = 0, EMIT_COLOR, EMIT_BLACKBODY, EMIT_GRID };
-typedef struct emission {
-    int type;
-    vec3 color;   /* EMIT_COLOR, EMIT_GRID */
-    float scale;
-    char grid[HZ_NAME_MAX]; /* EMIT_BLACKBODY, EMIT_GRID: grid name */
-    float temperature_scale;  /* EMIT_BLACKBODY: kelvin per grid unit (>= 0) */
-    float temperature_offset; /* EMIT_BLACKBODY: kelvin added (kelvin = value · scale + offset) */
-} emission;
-
-typedef struct volume {
-    char name[HZ_NAME_MAX];
-    int aggregate;          /* index into scene aggregates */
-    dens_field density;     /* local space */
-    float density_scale;    /* extinction = density · density_scale, 1/unit; chromatic: the
-                               channel maximum, scale · max_c(scattering_c·C_c + absorption_c)
-                               (vol_prepare_chroma), so every majorant bounds every channel */
-    vec3 albedo;            /* σs/σt per channel; chromatic: scattering/(scattering + absorption),
-                               for the albedo AOV only */
-    int chroma;             /* 1: scattering and absorption given (extinction differs by channel) */
-    vec3 scattering, absorption; /* chromatic: per unit density and density_scale as given, 1/unit */
-    float given_scale;      /* chromatic: density_scale as given */
-    vec3 scat_frac, abs_frac; /* chromatic: σs,c/σ̄ (before the colour grid) and σa,c/σ̄, σ̄ the
-                               extinction vol_extinction returns; grey: albedo and 1 − albedo */
-    char color_grid_name[HZ_NAME_MAX]; /* chromatic: vec3 grid multiplying scattering, "" none */
-    struct nvdb_grid *color_grid; /* that grid, opened from the density's file (api.c) */
-    float anisotropy;       /* Henyey-Greenstein g in (-1, 1) */
-    emission emit;
-    vec3 emit_radiance;     /* EMIT_COLOR: color · scale (Le) */
-    motion xf;              /* local-to-world */
-    xform to_world, to_local; /* static case: s[0] and its inverse */
-    box3 world_bounds;      /* bounds of the density's support in world space */
-    float max_extinction;   /* conservative max over the whole volume */
-    unsigned visibility;    /* VIS_* */
-    int matte;
-    int nlights;            /* -1 = every light */
-    int *lights;            /* indices into scene lights */
-    unsigned char *linked;  /* per scene light: 1 when linked; NULL = every light (api.c) */
-    struct nvdb_grid *emit_grid; /* EMIT_BLACKBODY / EMIT_GRID: the emission grid (api.c) */
-    struct vl_table *vlight; /* volume lights: its sampling table, or NULL (emission by the
-                                collision estimator alone) (vlight.c) */
-} volume;
-
-/* Whether volume v takes part in light l's direct lighting and shadows. */
-static inline int vol_linked(const volume *v, int l) { return !v->linked || l < 0 || v->linked[l]; }
 
 struct hz_scene {
     char *path;             /* the scene file as given */
@@ -283,6 +210,14 @@ const char *scene_json_kind(const struct json_t *v);
 /* Applies CLI overrides after loading. */
 hz_status scene_apply_overrides(hz_scene *s, const hz_overrides *ov, hz_error *err);
 void scene_free_contents(hz_scene *s);
+/* scene_aggregates.c: the aggregates built over the volumes (accel_build for each). */
+/* Builds every aggregate of the scene with its accel (threads: 0 = all cores). Prepares the
+   camera's motion first and narrows moving volumes' bounds to the shutter (vol_set_shutter). */
+hz_status scene_build_aggregates(hz_scene *s, int threads, hz_error *err);
+/* Builds aggregate i of s into *a (zeroed by the caller) from the volumes as they are, with
+   the camera's motion prepared and the shutter set (scene_build_aggregates's first steps); warns
+   when the octree budget bound the tree. On failure *a still needs accel_free. */
+hz_status scene_build_aggregate(hz_scene *s, int i, int threads, aggregate *a, hz_error *err);
 /* Records a one-line warning (the library never prints). */
 void scene_warn(hz_scene *s, const char *fmt, ...)
 #if defined(__GNUC__)

@@ -162,7 +162,7 @@ static hz_status rebuild_aggregates(hz_scene *s, int all, hz_error *err) {
     if (st != HZ_OK) hz_errorf(err, st, "%s: out of memory rebuilding aggregates", s->path);
     for (int i = 0; st == HZ_OK && i < n; ++i) {
         redo[i] = all || s->aggregates[i].frame != NULL;
-        if (redo[i]) st = accel_build_one(s, i, api_build_threads(s), &fresh[i], err);
+        if (redo[i]) st = scene_build_aggregate(s, i, api_build_threads(s), &fresh[i], err);
     }
     for (int i = 0; fresh && redo && i < n; ++i) {
         if (!redo[i]) continue;

@@ -18,7 +18,7 @@
 #include "scene.h"
 #include "accel.h"
 #include "camera.h"
-#include "film.h"
+#include "exrio.h"
 #include "sampler.h"
 
 #if defined(__GNUC__)
@@ -662,23 +662,23 @@ static hz_status read_aovs(ctx *c, const json_t *v, render_params *r) {
 /* render.exr (docs/scene-format-extensions.md): the EXR's pixel type and compression */
 static hz_status read_exr_options(ctx *c, const json_t *v, render_params *r) {
     static const char *const keys[] = {"type", "compression", NULL};
-    static const char *const types[] = {"float", "half"}; /* FILM_EXR_* */
+    static const char *const types[] = {"float", "half"}; /* EXRIO_FLOAT, EXRIO_HALF */
     TRY(check_object(c, v, keys, ""));
-    TRY(get_enum(c, v, "type", OPT, FILM_EXR_FLOAT, types, 2, "float, half", &r->exr_type));
-    TRY(get_enum(c, v, "compression", OPT, FILM_ZIP, film_compression_names, FILM_COMPRESSIONS,
+    TRY(get_enum(c, v, "type", OPT, EXRIO_FLOAT, types, 2, "float, half", &r->exr_type));
+    TRY(get_enum(c, v, "compression", OPT, EXRIO_ZIP, exrio_compression_names, EXRIO_COMPRESSIONS,
                  "b44, b44a, dwaa, dwab, none, piz, pxr24, rle, zip, zips", &r->exr_compression));
     char version[32];
-    if (!film_compression_available(r->exr_compression, version)) {
+    if (!exrio_compression_available(r->exr_compression, version)) {
         enter_key(c, "compression");
         return fail(c, HZ_ERR_UNSUPPORTED, "\"%s\" is not available: this OpenEXRCore (%s) writes no DWA (3.1.10 and later do)",
-                    film_compression_names[r->exr_compression], version);
+                    exrio_compression_names[r->exr_compression], version);
     }
     /* B44 packs half channels only; OpenEXRCore 3.1.5's B44 files without a half colour
        channel read back wrong in the C++ library (OpenImageIO, Nuke) */
-    if ((r->exr_compression == FILM_B44 || r->exr_compression == FILM_B44A) && r->exr_type != FILM_EXR_HALF) {
+    if ((r->exr_compression == EXRIO_B44 || r->exr_compression == EXRIO_B44A) && r->exr_type != EXRIO_HALF) {
         enter_key(c, "compression");
         return bad(c, "\"%s\" compresses half channels only: give render.exr.type \"half\"",
-                   film_compression_names[r->exr_compression]);
+                   exrio_compression_names[r->exr_compression]);
     }
     return HZ_OK;
 }
@@ -732,15 +732,15 @@ static hz_status read_render(ctx *c, const json_t *o) {
     TRY(get_float(c, o, "noise_target", OPT, 0, (frange){0, 1, 0, 0}, &target));
     r->noise_target = target;
     TRY(get_int(c, o, "min_spp", 16, 1, INT_MAX, &r->min_spp));
-    r->exr_type = FILM_EXR_FLOAT;
-    r->exr_compression = FILM_ZIP;
+    r->exr_type = EXRIO_FLOAT;
+    r->exr_compression = EXRIO_ZIP;
     json_t *ex;
     TRY(field(c, o, "exr", OPT, &ex));
     if (ex) IN_KEY(c, "exr", read_exr_options(c, ex, r));
     /* deep output (film.h, docs/scene-format-extensions.md): it bins each sample by where
        its alpha pass ended, which takes the alpha pass with delta tracking */
     TRY(get_bool(c, o, "deep", 0, &r->deep));
-    TRY(get_int(c, o, "deep_samples", 8, 1, FILM_DEEP_MAX, &r->deep_samples));
+    TRY(get_int(c, o, "deep_samples", 8, 1, HZ_DEEP_MAX, &r->deep_samples));
     if (r->deep && !r->alpha) {
         enter_key(c, "deep");
         return bad(c, "a deep image needs the alpha pass (render.alpha true)");
@@ -1239,7 +1239,7 @@ static hz_status read_dense(ctx *c, const json_t *o, dens_field *f) {
 
 /* density.velocity (an extension): {"grid": "vel", "scale": 1, "time": 0}; the grid itself
    is opened with the density (dens_prepare). The camera is read before the volumes: its
-   shutter is the window the bounds grow for until accel_build_all sets it again. */
+   shutter is the window the bounds grow for until scene_build_aggregates sets it again. */
 static hz_status read_velocity(ctx *c, const json_t *o, dens_field *f) {
     static const char *const keys[] = {"grid", "scale", "time", NULL};
     const char *grid;
@@ -1728,7 +1728,6 @@ void scene_free_contents(hz_scene *s) {
         mem_free(s->volumes[i].lights);
     }
     mem_free(s->volumes);
-    if (s->film) film_free(s->film);
     /* the API's fields (scene.h) are not the scene's contents: they stay */
     struct hz_context *ctx = s->ctx;
     struct mem_account *account = s->account;

@@ -6,6 +6,7 @@
 #define HZ_TRACK_H
 
 #include "accel.h"
+#include "scene.h"
 #include "rng.h"
 
 /* Per-thread counters the trackers add to (one set per kind of ray, integrator.h). */

@@ -4,8 +4,57 @@
 #ifndef HZ_VOLUME_H
 #define HZ_VOLUME_H
 
+#include "density.h"
 #include "nanovdb.h"
-#include "scene.h"
+#include "xform.h"
+
+#define HZ_NAME_MAX 64 /* names of volumes, aggregates, lights, grids (with NUL) */
+
+enum { EMIT_NONE = 0, EMIT_COLOR, EMIT_BLACKBODY, EMIT_GRID };
+typedef struct emission {
+    int type;
+    vec3 color;   /* EMIT_COLOR, EMIT_GRID */
+    float scale;
+    char grid[HZ_NAME_MAX]; /* EMIT_BLACKBODY, EMIT_GRID: grid name */
+    float temperature_scale;  /* EMIT_BLACKBODY: kelvin per grid unit (>= 0) */
+    float temperature_offset; /* EMIT_BLACKBODY: kelvin added (kelvin = value · scale + offset) */
+} emission;
+
+typedef struct volume {
+    char name[HZ_NAME_MAX];
+    int aggregate;          /* index into scene aggregates */
+    dens_field density;     /* local space */
+    float density_scale;    /* extinction = density · density_scale, 1/unit; chromatic: the
+                               channel maximum, scale · max_c(scattering_c·C_c + absorption_c)
+                               (vol_prepare_chroma), so every majorant bounds every channel */
+    vec3 albedo;            /* σs/σt per channel; chromatic: scattering/(scattering + absorption),
+                               for the albedo AOV only */
+    int chroma;             /* 1: scattering and absorption given (extinction differs by channel) */
+    vec3 scattering, absorption; /* chromatic: per unit density and density_scale as given, 1/unit */
+    float given_scale;      /* chromatic: density_scale as given */
+    vec3 scat_frac, abs_frac; /* chromatic: σs,c/σ̄ (before the colour grid) and σa,c/σ̄, σ̄ the
+                               extinction vol_extinction returns; grey: albedo and 1 − albedo */
+    char color_grid_name[HZ_NAME_MAX]; /* chromatic: vec3 grid multiplying scattering, "" none */
+    struct nvdb_grid *color_grid; /* that grid, opened from the density's file (api.c) */
+    float anisotropy;       /* Henyey-Greenstein g in (-1, 1) */
+    emission emit;
+    vec3 emit_radiance;     /* EMIT_COLOR: color · scale (Le) */
+    motion xf;              /* local-to-world */
+    xform to_world, to_local; /* static case: s[0] and its inverse */
+    box3 world_bounds;      /* bounds of the density's support in world space */
+    float max_extinction;   /* conservative max over the whole volume */
+    unsigned visibility;    /* VIS_* (segment.h) */
+    int matte;
+    int nlights;            /* -1 = every light */
+    int *lights;            /* indices into scene lights */
+    unsigned char *linked;  /* per scene light: 1 when linked; NULL = every light (api.c) */
+    struct nvdb_grid *emit_grid; /* EMIT_BLACKBODY / EMIT_GRID: the emission grid (api.c) */
+    struct vl_table *vlight; /* volume lights: its sampling table, or NULL (emission by the
+                                collision estimator alone) (vlight.c) */
+} volume;
+
+/* Whether volume v takes part in light l's direct lighting and shadows. */
+static inline int vol_linked(const volume *v, int l) { return !v->linked || l < 0 || v->linked[l]; }
 
 /* Extinction (1/unit) of volume v at world point p and time; counts one density evaluation
    when the point is inside the volume's bounds (the bounds test itself is free). A static

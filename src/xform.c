@@ -2,7 +2,6 @@
    decomposition, and motion: interpolation over time and conservative swept bounds. */
 #include <string.h>
 #include "xform.h"
-#include "scene.h"
 
 xform xf_identity(void) {
     xform x = {{1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0}};

@@ -55,7 +55,15 @@ typedef struct xf_sample {
 
 /* ---------------------------------------------------------------- motion */
 
-/* A transform over time: struct motion in scene.h holds n samples with increasing times.
+#define HZ_MAX_MOTION 16 /* motion samples per object */
+
+/* A transform that may move: n == 1 is static. Times increase. */
+typedef struct motion {
+    int n;
+    xf_sample s[HZ_MAX_MOTION];
+} motion;
+
+/* A transform over time: struct motion holds n samples with increasing times.
    Between two samples the translation and U interpolate linearly and the rotation by slerp
    (never the raw matrix); before the first sample and after the last the transform is that
    sample's. n == 1 is static and n == 0 the identity. */

@@ -8,6 +8,7 @@
 #include <string.h>
 #include "testlib.h"
 #include "accel.h"
+#include "scene.h"
 #include "rng.h"
 #include "volume.h"
 
@@ -113,8 +114,8 @@ static void build_scene(hz_scene *s, int accel, int grid_res, int max_depth, int
     s->render.accel = accel;
     s->render.grid_resolution = grid_res;
     hz_error err;
-    if (accel_build_all(s, threads, &err) != HZ_OK) {
-        fprintf(stderr, "accel_build_all: %s\n", err.message);
+    if (scene_build_aggregates(s, threads, &err) != HZ_OK) {
+        fprintf(stderr, "scene_build_aggregates: %s\n", err.message);
         exit(1);
     }
 }

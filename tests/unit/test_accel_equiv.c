@@ -10,6 +10,7 @@
 #include <stdio.h>
 #include <string.h>
 #include "accel.h"
+#include "scene.h"
 #include "rng.h"
 #include "testlib.h"
 #include "volume.h"

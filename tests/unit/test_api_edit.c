@@ -7,6 +7,7 @@
 #include <string.h>
 #include "api_util.h"
 #include "accel.h" /* to see whether an aggregate was rebuilt */
+#include "scene.h"
 
 static hz_error err;
 

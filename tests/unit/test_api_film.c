@@ -6,7 +6,7 @@
 #include <stdio.h>
 #include <string.h>
 #include "api_util.h"
-#include "film.h" /* image_read_exr, to read the EXR back */
+#include "film.h" /* exrio_read, to read the EXR back */
 
 static hz_error err;
 
@@ -61,7 +61,7 @@ int main(void) {
     CHECK(hz_write_exr(s, path, &err) == HZ_OK, "%s", err.message);
     int ew, eh;
     float *exr = NULL;
-    CHECK(image_read_exr(path, NAMES, NCH, &ew, &eh, &exr, &err) == HZ_OK, "%s", err.message);
+    CHECK(exrio_read(path, NAMES, NCH, &ew, &eh, &exr, &err) == HZ_OK, "%s", err.message);
     if (exr) {
         CHECK(ew == w && eh == h, "EXR size");
         CHECK(!memcmp(exr, mean, px * NCH * sizeof *mean), "the EXR and hz_film_read differ");

@@ -10,6 +10,7 @@
 #include <string.h>
 #include "api_util.h"
 #include "accel.h"
+#include "scene.h"
 
 static hz_error err;
 

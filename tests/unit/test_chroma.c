@@ -10,6 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include "accel.h"
+#include "scene.h"
 #include "openvdb.h"
 #include "rng.h"
 #include "testlib.h"

@@ -123,7 +123,7 @@ static void test_exr_roundtrip(void) {
     for (int c = 0; c < f->nchannels; ++c) names[c] = f->names[c];
     int w = 0, h = 0;
     float *px = NULL;
-    CHECK(image_read_exr(path, names, f->nchannels, &w, &h, &px, &err) == HZ_OK, "%s", err.message);
+    CHECK(exrio_read(path, names, f->nchannels, &w, &h, &px, &err) == HZ_OK, "%s", err.message);
     CHECK(w == 7 && h == 5, "size %dx%d", w, h);
     if (px && w == 7 && h == 5) {
         int bad = 0;
@@ -142,7 +142,7 @@ static void test_exr_roundtrip(void) {
     /* a subset in another order, and a repeated channel */
     const char *some[] = {"depth.Z", "R", "albedo.G", "R"};
     px = NULL;
-    CHECK(image_read_exr(path, some, 4, &w, &h, &px, &err) == HZ_OK, "%s", err.message);
+    CHECK(exrio_read(path, some, 4, &w, &h, &px, &err) == HZ_OK, "%s", err.message);
     if (px) {
         CHECK(px[(2 * 7 + 3) * 4 + 0] == (float)(known_sum(3, 2, 7) / 4), "depth.Z");
         CHECK(px[(2 * 7 + 3) * 4 + 1] == (float)(known_sum(3, 2, 0) / 4), "R");
@@ -154,7 +154,7 @@ static void test_exr_roundtrip(void) {
     /* a missing channel names the channel and the file */
     const char *missing[] = {"R", "emission.R"};
     px = NULL;
-    hz_status st = image_read_exr(path, missing, 2, &w, &h, &px, &err);
+    hz_status st = exrio_read(path, missing, 2, &w, &h, &px, &err);
     CHECK(st == HZ_ERR_INVALID, "missing channel: %s", hz_status_name(st));
     CHECK(strstr(err.message, "emission.R") && strstr(err.message, path), "%s", err.message);
     CHECK(px == NULL, "no pixels on error");
@@ -214,7 +214,7 @@ static void test_exr_roundtrip(void) {
     CHECK(film_write_exr(f, &m, path, &err) == HZ_OK, "overwrite: %s", err.message);
     const char *r[] = {"R"};
     px = NULL;
-    CHECK(image_read_exr(path, r, 1, &w, &h, &px, &err) == HZ_OK && px && px[0] == 2.0f,
+    CHECK(exrio_read(path, r, 1, &w, &h, &px, &err) == HZ_OK && px && px[0] == 2.0f,
           "overwritten value");
     free(px);
 
@@ -223,7 +223,7 @@ static void test_exr_roundtrip(void) {
     const char *path0 = HZ_BUILD_DIR "/test_image_io_spp0.exr";
     CHECK(film_write_exr(f, NULL, path0, &err) == HZ_OK, "%s", err.message);
     px = NULL;
-    CHECK(image_read_exr(path0, names, f->nchannels, &w, &h, &px, &err) == HZ_OK, "%s",
+    CHECK(exrio_read(path0, names, f->nchannels, &w, &h, &px, &err) == HZ_OK, "%s",
           err.message);
     if (px) {
         int nz = 0;
@@ -261,7 +261,7 @@ static void test_exr_damaged(void) {
         err.message[0] = '\0';
         int w, h;
         float *px = NULL;
-        hz_status st = image_read_exr(cut, names, 4, &w, &h, &px, &err);
+        hz_status st = exrio_read(cut, names, 4, &w, &h, &px, &err);
         CHECK(st == HZ_ERR_IO, "truncated to %ld of %ld bytes: %s (%s)", cuts[i], len,
               hz_status_name(st), err.message);
         CHECK(st == HZ_OK || (px == NULL && err.message[0] && strstr(err.message, cut)),
@@ -281,7 +281,7 @@ static void test_exr_damaged(void) {
         hz_error err;
         int w, h;
         float *px = NULL;
-        hz_status st = image_read_exr(cut, names, 4, &w, &h, &px, &err);
+        hz_status st = exrio_read(cut, names, 4, &w, &h, &px, &err);
         CHECK(st != HZ_OK || px != NULL, "garbage chunks %d: no crash", trial);
         free(px);
     }
@@ -298,7 +298,7 @@ static void test_exr_damaged(void) {
         hz_error err;
         int w, h;
         float *px = NULL;
-        hz_status st = image_read_exr(gpath, names, 4, &w, &h, &px, &err);
+        hz_status st = exrio_read(gpath, names, 4, &w, &h, &px, &err);
         CHECK(st == HZ_ERR_IO, "garbage %d: %s (%s)", v, hz_status_name(st), err.message);
         CHECK(px == NULL, "no pixels");
         free(px);
@@ -307,8 +307,8 @@ static void test_exr_damaged(void) {
     hz_error err;
     int w, h;
     float *px = NULL;
-    CHECK(image_read_exr(gpath, names, 4, &w, &h, &px, &err) == HZ_ERR_IO, "empty file");
-    CHECK(image_read_exr(HZ_BUILD_DIR "/no_such_file.exr", names, 4, &w, &h, &px, &err) ==
+    CHECK(exrio_read(gpath, names, 4, &w, &h, &px, &err) == HZ_ERR_IO, "empty file");
+    CHECK(exrio_read(HZ_BUILD_DIR "/no_such_file.exr", names, 4, &w, &h, &px, &err) ==
               HZ_ERR_IO,
           "no file");
     CHECK(strstr(err.message, "no_such_file.exr") != NULL, "%s", err.message);
@@ -426,7 +426,7 @@ static void test_exr_read_half_tiled(void) {
         int w = 0, h = 0;
         float *px = NULL;
         hz_error err;
-        CHECK(image_read_exr(path, names, 4, &w, &h, &px, &err) == HZ_OK, "%s: %s",
+        CHECK(exrio_read(path, names, 4, &w, &h, &px, &err) == HZ_OK, "%s: %s",
               cases[k].what, err.message);
         CHECK(w == W && h == H, "%s: size %dx%d", cases[k].what, w, h);
         if (!px || w != W || h != H) { free(px); continue; }

@@ -176,7 +176,7 @@ static void aov_split(void) {
                            "density_evals.Y"};
     int w, h;
     float *px = NULL;
-    CHECK(image_read_exr(exr, names, 16, &w, &h, &px, &err) == HZ_OK, "AOV EXR reads back: %s", err.message);
+    CHECK(exrio_read(exr, names, 16, &w, &h, &px, &err) == HZ_OK, "AOV EXR reads back: %s", err.message);
     if (!px) return;
     int bad = 0, hit = 0;
     double evals = 0;

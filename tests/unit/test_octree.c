@@ -286,7 +286,7 @@ static void test_single_box(int automatic) {
     s.aggregate_octree[0] = scene_octree;
     s.aggregate_octree[0].automatic = automatic;
     s.render.accel = ACCEL_OCTREE;
-    CHECK(accel_build_all(&s, 0, &err) == HZ_OK, "%s", err.message);
+    CHECK(scene_build_aggregates(&s, 0, &err) == HZ_OK, "%s", err.message);
     const oct_tree *t = &s.aggregates[0].oct;
     CHECK(t->nnodes == 1, "a constant box is never split (%s): %u nodes", automatic ? "auto" : "threshold",
           t->nnodes);
@@ -329,7 +329,7 @@ static void test_single_box(int automatic) {
     accel_free(&s.aggregates[0]);
     free(s.aggregates);
     s.aggregate_octree[0].max_depth = 0;
-    CHECK(accel_build_all(&s, 0, &err) == HZ_OK, "%s", err.message);
+    CHECK(scene_build_aggregates(&s, 0, &err) == HZ_OK, "%s", err.message);
     CHECK(s.aggregates[0].oct.nnodes == 1, "max_depth 0 gives %u nodes", s.aggregates[0].oct.nnodes);
     free_scene(&s);
 }
@@ -380,8 +380,8 @@ static void grid_scene(hz_scene *s, int automatic, float T, int threads) {
     s->aggregate_octree[0].max_depth = 20;
     s->render.accel = ACCEL_OCTREE;
     hz_error err;
-    if (accel_build_all(s, threads, &err) != HZ_OK) {
-        fprintf(stderr, "accel_build_all: %s\n", err.message);
+    if (scene_build_aggregates(s, threads, &err) != HZ_OK) {
+        fprintf(stderr, "scene_build_aggregates: %s\n", err.message);
         exit(1);
     }
 }
