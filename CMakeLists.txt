@@ -1,6 +1,6 @@
 # haze: build of libhaze, the haze CLI, tests and benches.
 cmake_minimum_required(VERSION 3.18)
-# C11 throughout; C++17 for src/openvdb.cpp alone, libopenvdb's C++ behind a C header.
+# C11 throughout; C++17 for src/fields/openvdb.cpp alone, libopenvdb's C++ behind a C header.
 project(haze VERSION 0.1.0 LANGUAGES C CXX)
 
 set(CMAKE_C_STANDARD 11)
@@ -50,7 +50,7 @@ pkg_check_modules(BLOSC REQUIRED IMPORTED_TARGET blosc)
 find_path(EMBREE3_INCLUDE embree3/rtcore.h REQUIRED)
 find_library(EMBREE3_LIB NAMES embree3 REQUIRED)
 pkg_check_modules(ASSIMP REQUIRED IMPORTED_TARGET assimp)
-# OpenVDB (src/openvdb.cpp): Debian's libopenvdb-dev ships no pkg-config file; its headers
+# OpenVDB (src/fields/openvdb.cpp): Debian's libopenvdb-dev ships no pkg-config file; its headers
 # need Boost's, TBB's and Imath's, and the library logs through log4cplus, which
 # openvdb.cpp switches off.
 find_path(OPENVDB_INCLUDE openvdb/openvdb.h REQUIRED)
@@ -65,14 +65,23 @@ pkg_check_modules(LOG4CPLUS REQUIRED IMPORTED_TARGET log4cplus)
 # both the shared library (exporting only the HZ_API functions of include/haze/haze.h) and
 # the static one. Only include/ is public: the tests, benches and fuzz harnesses that reach
 # internals add HAZE_PRIVATE_INCLUDES to their own targets.
-file(GLOB HAZE_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.c)
-set(HAZE_PRIVATE_INCLUDES ${CMAKE_SOURCE_DIR}/src)
+# src/ holds one folder per layer (src/README.md), each its own include directory, so that
+# includes stay bare ("name.h") and tools/check_layers.py (CTest layer_check) can tell a
+# header's layer by its name.
+set(HAZE_LAYERS base fields accel scene render api)
+set(HAZE_SOURCES "")
+set(HAZE_PRIVATE_INCLUDES "")
+foreach(layer ${HAZE_LAYERS})
+  file(GLOB layer_sources CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/${layer}/*.c)
+  list(APPEND HAZE_SOURCES ${layer_sources})
+  list(APPEND HAZE_PRIVATE_INCLUDES ${CMAKE_SOURCE_DIR}/src/${layer})
+endforeach()
 set(HAZE_DEPS PkgConfig::JANSSON ${OPENEXR_CORE_LIB} ${STB_LIB} Threads::Threads ${MATH_LIB}
     PkgConfig::ZLIB PkgConfig::BLOSC ${EMBREE3_LIB} PkgConfig::ASSIMP
     ${OPENVDB_LIB} PkgConfig::TBB PkgConfig::IMATH PkgConfig::LOG4CPLUS)
 include(GNUInstallDirs)
 
-add_library(haze_objects OBJECT ${HAZE_SOURCES} ${CMAKE_SOURCE_DIR}/src/openvdb.cpp)
+add_library(haze_objects OBJECT ${HAZE_SOURCES} ${CMAKE_SOURCE_DIR}/src/fields/openvdb.cpp)
 # Hidden visibility for the C sources only: openvdb.cpp keeps the default visibility that
 # OpenVDB's headers are written for, so that a program linking the static library shares the
 # template code of those headers (static members of grid and tree types) with libopenvdb.so.
@@ -89,7 +98,7 @@ target_compile_definitions(haze_objects PRIVATE $<$<COMPILE_LANGUAGE:C>:_POSIX_C
 # takes about 3.5 GB of memory to compile under the sanitizers; line tables (-g1), enough for
 # their stack traces, take 2.6 GB.
 if(HAZE_SANITIZE OR HAZE_FUZZ OR CMAKE_BUILD_TYPE MATCHES "Deb")
-  set_source_files_properties(${CMAKE_SOURCE_DIR}/src/openvdb.cpp PROPERTIES COMPILE_OPTIONS -g1)
+  set_source_files_properties(${CMAKE_SOURCE_DIR}/src/fields/openvdb.cpp PROPERTIES COMPILE_OPTIONS -g1)
 endif()
 
 add_library(haze_shared SHARED $<TARGET_OBJECTS:haze_objects>)
@@ -115,7 +124,7 @@ target_link_libraries(haze_cli PRIVATE haze)
 target_compile_definitions(haze_cli PRIVATE _POSIX_C_SOURCE=200809L)
 set_target_properties(haze_cli PROPERTIES OUTPUT_NAME haze RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
-# One frame across many processes: src/mpi_render.c holds only stubs unless HAZE_MPI is on.
+# One frame across many processes: src/render/mpi_render.c holds only stubs unless HAZE_MPI is on.
 option(HAZE_MPI "Build haze with MPI, so that mpirun -np N haze render shares a frame among N processes" OFF)
 if(HAZE_MPI)
   find_package(MPI REQUIRED COMPONENTS C)
