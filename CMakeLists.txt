@@ -119,8 +119,11 @@ target_link_options(haze_shared PRIVATE -Wl,--version-script=${CMAKE_SOURCE_DIR}
 set_property(TARGET haze_shared APPEND PROPERTY LINK_DEPENDS ${CMAKE_SOURCE_DIR}/cmake/haze.map)
 target_link_libraries(haze PRIVATE stdc++)
 
-add_executable(haze_cli ${CMAKE_SOURCE_DIR}/tools/haze.c)
+# the CLI: tools/cli/*.c, on the public API and base's clock.h (one now_seconds)
+file(GLOB HAZE_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tools/cli/*.c)
+add_executable(haze_cli ${HAZE_CLI_SOURCES})
 target_link_libraries(haze_cli PRIVATE haze)
+target_include_directories(haze_cli PRIVATE ${CMAKE_SOURCE_DIR}/tools/cli ${CMAKE_SOURCE_DIR}/src/base)
 target_compile_definitions(haze_cli PRIVATE _POSIX_C_SOURCE=200809L)
 set_target_properties(haze_cli PROPERTIES OUTPUT_NAME haze RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
