@@ -42,6 +42,13 @@ foreach(script ${BLENDER_TESTS})
   set_tests_properties(blender_${name} PROPERTIES TIMEOUT 900 SKIP_RETURN_CODE ${HZ_SKIP_CODE})
 endforeach()
 
+# The layers (src/README.md): every include under src/ and tools/ points to its own layer or a
+# lower one (layer_check); layer_check_fails runs the same script on fixture trees that each
+# plant one fault (tests/layers) and requires it to find each.
+add_test(NAME layer_check COMMAND python3 ${CMAKE_SOURCE_DIR}/tools/check_layers.py ${CMAKE_SOURCE_DIR})
+add_test(NAME layer_check_fails COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/layers/run.sh
+         ${CMAKE_SOURCE_DIR}/tools/check_layers.py ${CMAKE_CURRENT_SOURCE_DIR}/layers)
+
 # The public header compiles alone, as C99, C11 and C++17, with every warning an error (Embree's
 # model): a build-time check, so a header that needs another include or a newer C fails the
 # build. Only include/ is on its include path.

@@ -1,0 +1,1 @@
+/* a: one name in two folders. */

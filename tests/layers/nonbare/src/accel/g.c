@@ -1,0 +1,2 @@
+/* g: names a folder in its include. */
+#include "scene/s.h"

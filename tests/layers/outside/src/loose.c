@@ -1,0 +1,1 @@
+/* loose: a file in no layer folder. */

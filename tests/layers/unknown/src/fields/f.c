@@ -1,0 +1,2 @@
+/* f: includes a header that is nowhere. */
+#include "nothere.h"

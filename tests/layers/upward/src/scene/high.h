@@ -1,0 +1,1 @@
+/* high: a scene-layer header. */
