@@ -4,7 +4,7 @@
    registration included) though warm in the page cache (a first pass reads every file
    once); rounds interleave the files and the best of them is printed with the ratio to the
    first file. Printed per file: wall seconds to open the grid (read, inflate or convert,
-   and the load-time pass over its tree), the bytes src/mem.c counts while it is open (held
+   and the load-time pass over its tree), the bytes src/base/mem.c counts while it is open (held
    or mapped), the growth of the process's peak resident set over the open (transient
    memory included: libopenvdb's tree while a grid converts), and the grid's bytes.
 

@@ -1,4 +1,4 @@
-/* octree_costs: measures the octree cost model's constants on this machine (src/octcost.c
+/* octree_costs: measures the octree cost model's constants on this machine (src/accel/octcost.c
    compiles them in; docs/performance.md has the run), in the model's unit, one walk item: a
    leaf segment (the walk's pop and the tracker's step over it) or an inner node's descent,
    which cost about the same (their time is the walk's). Measured: the seconds of one
@@ -244,7 +244,7 @@ int main(int argc, char **argv) {
     }
     double item = items > 0 ? 1e9 * secs / items : 1;
     printf("\nwalk: %.1f ns an item (a leaf or a descent), the mean over %d runs\n", item, ns_all);
-    printf("\nin walk items (the model's unit; src/octcost.c):\n  segment 1 (a leaf), node 1 (a descent)\n"
+    printf("\nin walk items (the model's unit; src/accel/octcost.c):\n  segment 1 (a leaf), node 1 (a descent)\n"
            "  collision  %.2f\n  list entry %.2f\n", 1e9 * coll / item, miss / item);
     const char *names[] = {"constant", "sphere", "dense", "nanovdb", "noise 1", "noise 2", "noise 3", "noise 4", "moving"};
     for (int i = 0; i < 9; ++i) printf("  %-10s %.2f\n", names[i], ns[i] / item);

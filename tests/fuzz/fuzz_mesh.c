@@ -1,10 +1,10 @@
-/* fuzz_mesh: libFuzzer harness for mesh loading (src/surface.c through Assimp and Embree).
-   Each input becomes a mesh file whose extension follows its first bytes ("ply" .ply,
-   "glTF" .glb, "{" .gltf, anything else .obj), named by a tiny scene (a rotated, scaled
-   mesh shape with a diffuse material) loaded with hz_scene_load on one thread; a loaded
-   scene's surfaces are hit with rays toward their bounds. A failure must be an error status
-   with a one-line message; hits must be finite; memory in use must come back to where it
-   was. */
+/* fuzz_mesh: libFuzzer harness for mesh loading (src/scene/mesh.c through Assimp, then
+   src/scene/surface.c into Embree). Each input becomes a mesh file whose extension follows its
+   first bytes ("ply" .ply, "glTF" .glb, "{" .gltf, anything else .obj), named by a tiny scene
+   (a rotated, scaled mesh shape with a diffuse material) loaded with hz_scene_load on one
+   thread; a loaded scene's surfaces are hit with rays toward their bounds. A failure must be an
+   error status with a one-line message; hits must be finite; memory in use must come back to
+   where it was. */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>

@@ -1,4 +1,4 @@
-/* fuzz_nvdb: libFuzzer harness for the NanoVDB reader (src/nanovdb.c). Each input is written
+/* fuzz_nvdb: libFuzzer harness for the NanoVDB reader (src/fields/nanovdb.c). Each input is written
    as a .nvdb file and opened as a scalar grid ("density", "temperature") and as a vector grid
    ("velocity", "density"); an opened grid is sampled at points and queried over boxes drawn
    from a hash of the input, and checked: samples finite and >= 0, 0 outside the bounds, and

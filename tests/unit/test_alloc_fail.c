@@ -1,6 +1,6 @@
 /* test_alloc_fail: the failing-allocator sweep. For every allocation k that loading a scene
    (parsing, grids, meshes, environment map, octree and grid builds), rendering it, writing
-   its EXR or a checkpoint asks of src/mem.c, make exactly that one fail: the call must
+   its EXR or a checkpoint asks of src/base/mem.c, make exactly that one fail: the call must
    return HZ_ERR_NOMEM with a one-line message (or cope and succeed), never crash, and give
    back every byte it took (mem_balance, the raw count, returns to where it was; under AddressSanitizer the
    leak checker also sees memory of the libraries). */
