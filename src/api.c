@@ -473,10 +473,8 @@ void hz_film_pixel(const hz_scene *s, int x, int y, double mean[4], double var_o
     size_t p = (size_t)y * f->width + x;
     double n = film_samples(f, p) > 0 ? film_samples(f, p) : 1;
     for (int c = 0; c < 4; ++c) {
-        double m = f->sum[p * (size_t)f->nsums + (size_t)c] / n;
-        double m2 = f->sumsq[p * 4 + c] / n;
-        mean[c] = m;
-        var_of_mean[c] = n > 1 ? fmax(0.0, (m2 - m * m) * n / (n - 1)) / n : 0.0;
+        mean[c] = f->sum[p * (size_t)f->nsums + (size_t)c] / n;
+        var_of_mean[c] = film_var_of_mean(f, p, c);
     }
 }
 

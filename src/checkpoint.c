@@ -1,28 +1,32 @@
-/* checkpoint: saves the film of a render stopped early (its sums, sums of squares and the
-   samples of every pixel) with what is needed to load the same scene again and write the
+/* checkpoint: saves the film of a render stopped early (its sums, spreads and the samples
+   of every pixel) with what is needed to load the same scene again and write the
    same files, and puts them back so that the render goes on with exactly the samples that
    are missing.
 
    File layout (native little-endian numbers):
      "HZCKPT1\n"
-     u64 n, then n bytes of JSON: format ("haze-checkpoint-3"), byte_order, scene (absolute
+     u64 n, then n bytes of JSON: format ("haze-checkpoint-4"), byte_order, scene (absolute
        path), scene_given (as the first run was given it), scene_fnv1a (of the scene file's
        bytes), output (absolute), width, height, spp, seed, channels (the summed ones),
        spp_reached, render_seconds, png (bool), stats (absolute path or null), compression
        ("zlib"), deep_samples (0: no deep image), and frame (the frame that filled the
        scene's frame patterns; absent when none did)
-     the payload, the 4-byte values u32 count[width·height], f32 sum[width·height·channels],
-       f32 sumsq[width·height·4], and with deep_samples D > 0 (render.deep) u32
+     the payload, the values u32 count[width·height], f32 sum[width·height·channels],
+       bf16 m2[width·height·4] (the film's spreads, 2 bytes each), and with deep_samples
+       D > 0 (render.deep) u32
        deep_n[width·height], f32 deep_bins[width·height·D·6], f32 deep_bg[width·height·3],
        one after the other, cut into blocks of at most 4 MiB; each
        block is u32 raw bytes, u32 stored bytes, then its bytes shuffled into four planes
        (every value's first byte, then every second byte, ...: the exponents and counts then
        compress) and deflated (zlib, level 1)
      u64 FNV-1a of every byte before it
-   Formats 1 and 2 (before the film was float) stored u32 counts and raw f64 sums and sums of
-   squares; they still read, their doubles rounded to float. Format 1, written before png,
-   stats and scene_given were kept, reads as no PNG, no statistics and the absolute scene
-   path. A checkpoint is written as every output file is (outfile.h), so one on disk is
+   Format 3 (before the spread was bfloat16) stored f32 sums of squares, sumsq[width·height·4],
+   where format 4 has m2; it still reads, each converted to M2 = sumsq − sum²/n
+   (film_set_sumsq: the variance as that film had it, rounded to bfloat16). Formats 1 and 2
+   (before the film was float) stored u32 counts and raw f64 sums and sums of squares; they
+   still read, their doubles rounded to float and converted the same way. Format 1, written
+   before png, stats and scene_given were kept, reads as no PNG, no statistics and the
+   absolute scene path. A checkpoint is written as every output file is (outfile.h), so one on disk is
    always whole. */
 #include <errno.h>
 #include <stdint.h>
@@ -40,7 +44,8 @@
 #include "scene.h"
 
 #define CKPT_MAGIC "HZCKPT1\n"
-#define CKPT_FORMAT "haze-checkpoint-3"
+#define CKPT_FORMAT "haze-checkpoint-4"
+#define CKPT_FORMAT_3 "haze-checkpoint-3" /* f32 sums of squares: still read */
 #define CKPT_FORMAT_2 "haze-checkpoint-2" /* raw doubles: still read */
 #define CKPT_FORMAT_1 "haze-checkpoint-1" /* raw doubles, without png, stats and scene_given: still read */
 #define CKPT_BLOCK ((size_t)1 << 22)      /* payload bytes per compressed block */
@@ -53,7 +58,8 @@ struct hz_checkpoint {
     char *scene, *output;                  /* absolute (point into header) */
     const char *scene_given, *stats;       /* as given; stats NULL when none (into header) */
     int png;                               /* the run wrote a PNG preview */
-    int version;                           /* 1, 2 (doubles) or 3 (compressed floats) */
+    int version;                           /* 1, 2 (doubles), 3 (compressed floats) or 4 (bfloat16
+                                              spreads) */
     int width, height, spp, nchannels, spp_reached;
     long long seed;
     double render_seconds;
@@ -108,17 +114,20 @@ static int put(outfile *o, uint64_t *h, const void *data, size_t n) {
     return outfile_write(o, data, n);
 }
 
-/* The payload: 4-byte values in arrays, one after the other. */
+/* The payload: arrays of 4-byte values (and the 2-byte spreads, a whole number of 4-byte
+   words), one after the other. */
 typedef struct segment {
     unsigned char *p;
     size_t bytes;
 } segment;
 
-static int film_segments(const film *f, segment seg[6]) {
+/* The film's segments; with sumsq (format 3) that array in place of the spreads. */
+static int film_segments(const film *f, segment seg[6], float *sumsq) {
     size_t npix = (size_t)f->width * (size_t)f->height;
     seg[0] = (segment){(unsigned char *)f->count, npix * sizeof *f->count};
     seg[1] = (segment){(unsigned char *)f->sum, npix * (size_t)f->nsums * sizeof *f->sum};
-    seg[2] = (segment){(unsigned char *)f->sumsq, npix * FILM_RGBA * sizeof *f->sumsq};
+    seg[2] = sumsq ? (segment){(unsigned char *)sumsq, npix * FILM_RGBA * sizeof *sumsq}
+                   : (segment){(unsigned char *)f->m2, npix * FILM_RGBA * sizeof *f->m2};
     if (!f->deep) return 3;
     seg[3] = (segment){(unsigned char *)f->deep_n, npix * sizeof *f->deep_n};
     seg[4] = (segment){(unsigned char *)f->deep_bins, npix * (size_t)f->deep * FILM_DEEP_FIELDS * sizeof *f->deep_bins};
@@ -251,7 +260,7 @@ static hz_status write_checkpoint(const hz_scene *s, const char *path, const hz_
     ok = put(&out, &h, CKPT_MAGIC, 8) && put(&out, &h, &n, 8) && put(&out, &h, text, (size_t)n);
     free(text);
     segment seg[6];
-    int nseg = film_segments(f, seg), nomem = 0;
+    int nseg = film_segments(f, seg, NULL), nomem = 0;
     ok = ok && put_payload(&out, &h, seg, nseg, &nomem);
     if (!ok && nomem) {
         outfile_abort(&out);
@@ -315,16 +324,20 @@ hz_status hz_checkpoint_open(const char *path, hz_checkpoint **out, const char *
     if (!ck->header || json_unpack(ck->header, "{s:s}", "format", &format) != 0)
         return bad_ckpt(ck, path, err, "damaged header");
     int v1 = strcmp(format, CKPT_FORMAT_1) == 0;
-    ck->version = v1 ? 1 : strcmp(format, CKPT_FORMAT_2) == 0 ? 2 : strcmp(format, CKPT_FORMAT) == 0 ? 3 : 0;
+    ck->version = v1                                 ? 1
+                  : strcmp(format, CKPT_FORMAT_2) == 0 ? 2
+                  : strcmp(format, CKPT_FORMAT_3) == 0 ? 3
+                  : strcmp(format, CKPT_FORMAT) == 0   ? 4
+                                                       : 0;
     if (!ck->version) {
         hz_errorf(err, HZ_ERR_UNSUPPORTED,
-                  "%s: a checkpoint of format \"%.64s\", which this haze does not read (it reads %s, %s and %s)", path,
-                  format, CKPT_FORMAT_1, CKPT_FORMAT_2, CKPT_FORMAT);
+                  "%s: a checkpoint of format \"%.64s\", which this haze does not read (it reads %s, %s, %s and %s)",
+                  path, format, CKPT_FORMAT_1, CKPT_FORMAT_2, CKPT_FORMAT_3, CKPT_FORMAT);
         hz_checkpoint_close(ck);
         return HZ_ERR_UNSUPPORTED;
     }
     const char *compression = NULL;
-    if (ck->version == 3 && (json_unpack(ck->header, "{s:s}", "compression", &compression) != 0 ||
+    if (ck->version >= 3 && (json_unpack(ck->header, "{s:s}", "compression", &compression) != 0 ||
                              strcmp(compression, "zlib") != 0))
         return bad_ckpt(ck, path, err, "damaged header (unknown compression)");
     json_t *stats = NULL;
@@ -404,13 +417,13 @@ static int get_blocks(FILE *file, uint64_t *h, const segment *seg, int nseg) {
     return rc;
 }
 
-/* Formats 1 and 2: n raw doubles, rounded into floats. */
+/* Formats 1 and 2: n raw doubles, rounded into floats (out NULL: dropped). */
 static int get_doubles(FILE *file, uint64_t *h, float *out, size_t n) {
     double buf[1024];
     for (size_t at = 0; at < n; at += 1024) {
         size_t k = n - at < 1024 ? n - at : 1024;
         if (!get(file, h, buf, k * sizeof *buf)) return PAYLOAD_TRUNCATED;
-        for (size_t i = 0; i < k; ++i) out[at + i] = (float)buf[i];
+        for (size_t i = 0; out && i < k; ++i) out[at + i] = (float)buf[i];
     }
     return PAYLOAD_OK;
 }
@@ -473,15 +486,24 @@ static hz_status resume_checkpoint(hz_scene *s, const hz_checkpoint *ck, hz_erro
     size_t npix = (size_t)f->width * (size_t)f->height;
     uint64_t h = ck->hash, final = 0;
     int rc;
-    if (ck->version == 3) {
+    /* formats before 4 hold sums of squares, read aside and converted once counts and sums
+       are in */
+    float *sumsq = ck->version < 4 ? mem_alloc(npix * FILM_RGBA * sizeof *sumsq) : NULL;
+    if (ck->version < 4 && !sumsq) {
+        rc = PAYLOAD_NOMEM;
+    } else if (ck->version >= 3) {
         segment seg[6];
-        int nseg = film_segments(f, seg);
+        int nseg = film_segments(f, seg, sumsq);
         rc = get_blocks(ck->file, &h, seg, nseg);
     } else {
         rc = get(ck->file, &h, f->count, npix * sizeof *f->count) ? PAYLOAD_OK : PAYLOAD_TRUNCATED;
         if (rc == PAYLOAD_OK) rc = get_doubles(ck->file, &h, f->sum, npix * (size_t)f->nsums);
-        if (rc == PAYLOAD_OK) rc = get_doubles(ck->file, &h, f->sumsq, npix * FILM_RGBA);
+        if (rc == PAYLOAD_OK) rc = get_doubles(ck->file, &h, sumsq, npix * FILM_RGBA);
     }
+    if (rc == PAYLOAD_OK && sumsq)
+        for (size_t p = 0; p < npix; ++p)
+            for (int c = 0; c < FILM_RGBA; ++c) film_set_sumsq(f, p, c, sumsq[p * FILM_RGBA + (size_t)c]);
+    mem_free(sumsq);
     const char *why = NULL;
     char extra;
     if (rc == PAYLOAD_NOMEM) {

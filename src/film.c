@@ -1,5 +1,6 @@
 /* film: allocation of the per-pixel sample accumulators and their channel names, the fold
-   of a pass into them, the noise target, and the sum of films rendered apart. */
+   of a pass into them (sums and Chan's merge of the spread), the noise target, and the sum
+   of films rendered apart. */
 #include "mem.h"
 #include "film.h"
 
@@ -100,17 +101,17 @@ hz_status film_create_layers(film **out, int width, int height, unsigned aovs, c
     if (!mem_reserve(bytes)) {
         mem_free(f);
         hz_errorf(err, HZ_ERR_NOMEM,
-                  "film: %dx%d pixels with %d channels need %.1f MiB (%zu bytes a pixel: float sums, sums of squares and "
-                  "a count)",
+                  "film: %dx%d pixels with %d channels need %.1f MiB (%zu bytes a pixel: float sums, the spread of R, G, "
+                  "B and A and a count)",
                   width, height, nsums, (double)bytes / (1024.0 * 1024.0), per);
         return HZ_ERR_NOMEM;
     }
     mem_release(bytes);
     f->sum = mem_calloc(pixels * (size_t)f->nsums, sizeof *f->sum);
-    f->sumsq = mem_calloc(pixels * FILM_RGBA, sizeof *f->sumsq);
+    f->m2 = mem_calloc(pixels * FILM_RGBA, sizeof *f->m2);
     f->count = mem_calloc(pixels, sizeof *f->count);
     for (int i = 0; i < FILM_LOCKS; ++i) pthread_mutex_init(&f->locks[i], NULL);
-    if (!f->sum || !f->sumsq || !f->count) {
+    if (!f->sum || !f->m2 || !f->count) {
         film_free(f);
         hz_errorf(err, HZ_ERR_NOMEM, "film: out of memory allocating %dx%d pixels with %d channels", width, height, n);
         return HZ_ERR_NOMEM;
@@ -123,7 +124,7 @@ void film_free(film *f) {
     if (!f) return;
     for (int i = 0; i < FILM_LOCKS; ++i) pthread_mutex_destroy(&f->locks[i]);
     mem_free(f->sum);
-    mem_free(f->sumsq);
+    mem_free(f->m2);
     mem_free(f->count);
     mem_free(f->deep_bins);
     mem_free(f->deep_n);
@@ -163,7 +164,7 @@ hz_status film_add_deep(film *f, int bins, hz_error *err) {
 void film_reset(film *f) {
     size_t pixels = (size_t)f->width * (size_t)f->height;
     memset(f->sum, 0, pixels * (size_t)f->nsums * sizeof *f->sum);
-    memset(f->sumsq, 0, pixels * FILM_RGBA * sizeof *f->sumsq);
+    memset(f->m2, 0, pixels * FILM_RGBA * sizeof *f->m2);
     memset(f->count, 0, pixels * sizeof *f->count);
     if (f->deep) {
         memset(f->deep_bins, 0, pixels * (size_t)f->deep * FILM_DEEP_FIELDS * sizeof *f->deep_bins);
@@ -186,11 +187,50 @@ int film_channel(const film *f, const char *name) {
     return -1;
 }
 
+/* Chan's merge of the spread of two sets of samples: a (na samples, sum sa, spread ma) and
+   b; exact when either is empty. A shift of the mean within 2^-16 of it is the float sums'
+   own rounding (at most 2^-24 a fold, fewer than 256 folds), not a spread: it counts as 0,
+   so that samples all equal keep M2 0 (a flat sky has no error, as the noise target and
+   the standard errors of tests expect). What that drops is at most 2^-32·mean² a sample,
+   and the shift's expected share of M2 is one sample's variance of n in any case. */
+static double merge_m2(double na, double sa, double ma, double nb, double sb, double mb) {
+    if (na == 0) return mb;
+    if (nb == 0) return ma;
+    double d = sb / nb - sa / na;
+    if (fabs(d) <= 0x1p-16 * fmax(fabs(sa / na), fabs(sb / nb))) d = 0;
+    return ma + mb + d * d * (na * nb / (na + nb));
+}
+
 void film_fold(film *f, size_t p, const double *sum, const double *sq, uint32_t n) {
-    float *s = f->sum + p * (size_t)f->nsums, *q = f->sumsq + p * FILM_RGBA;
+    float *s = f->sum + p * (size_t)f->nsums;
+    uint16_t *q = f->m2 + p * FILM_RGBA;
+    double na = f->count[p], nb = n;
+    for (int c = 0; c < FILM_RGBA; ++c) {
+        /* the pass's own spread, in double from its sums, where the subtraction keeps far
+           more digits than a bfloat16 holds; what lies within its rounding (the sums of nb
+           terms, each within (nb + 1)·2^-53 of itself) is 0, as for samples all equal */
+        double mb = nb > 0 ? sq[c] - sum[c] * sum[c] / nb : 0.0;
+        if (!(mb > 4 * (nb + 1) * 0x1p-53 * sq[c])) mb = 0;
+        q[c] = film_bf16(merge_m2(na, s[c], film_from_bf16(q[c]), nb, sum[c], mb));
+    }
     for (int c = 0; c < f->nsums; ++c) s[c] = (float)((double)s[c] + sum[c]);
-    for (int c = 0; c < FILM_RGBA; ++c) q[c] = (float)((double)q[c] + sq[c]);
     f->count[p] += n;
+}
+
+double film_var_of_mean(const film *f, size_t p, int c) {
+    double n = f->count[p];
+    if (n < 2) return 0.0;
+    return film_from_bf16(f->m2[p * FILM_RGBA + (size_t)c]) / ((n - 1) * n);
+}
+
+void film_set_sumsq(film *f, size_t p, int c, double sq) {
+    double n = f->count[p], s = f->sum[p * (size_t)f->nsums + (size_t)c];
+    f->m2[p * FILM_RGBA + (size_t)c] = film_bf16(n > 0 ? fmax(sq - s * s / n, 0.0) : 0.0);
+}
+
+double film_sumsq(const film *f, size_t p, int c) {
+    double n = f->count[p], s = f->sum[p * (size_t)f->nsums + (size_t)c];
+    return film_from_bf16(f->m2[p * FILM_RGBA + (size_t)c]) + (n > 0 ? s * s / n : 0.0);
 }
 
 uint32_t film_fewest(film *f) {
@@ -209,32 +249,32 @@ uint32_t film_fewest(film *f) {
     return fewest == UINT32_MAX ? 0 : fewest;
 }
 
-/* Variance of the mean of channel c at pixel p with n > 1 samples. */
-static double var_of_mean(const film *f, size_t p, int c, double n) {
-    double m = f->sum[p * (size_t)f->nsums + (size_t)c] / n, m2 = f->sumsq[p * FILM_RGBA + (size_t)c] / n;
-    double v = (m2 - m * m) * n / (n - 1);
-    return v > 0 ? v / n : 0.0;
-}
-
 int film_converged(const film *f, size_t p, double target, uint32_t min_spp) {
     uint32_t n = f->count[p];
     if (n < min_spp || n < 2) return 0;
     double se2 = 0, mean = 0;
     for (int c = 0; c < 3; ++c) {
-        se2 += var_of_mean(f, p, c, n) / 3;
+        se2 += film_var_of_mean(f, p, c) / 3;
         mean += f->sum[p * (size_t)f->nsums + (size_t)c] / (3.0 * n);
     }
     if (!(sqrt(se2) <= target * fabs(mean))) {
         if (!(se2 == 0)) return 0; /* a NaN-free zero error converges even at mean 0 */
     }
-    if (f->alpha && !(sqrt(var_of_mean(f, p, FILM_A, n)) <= target)) return 0;
+    if (f->alpha && !(sqrt(film_var_of_mean(f, p, FILM_A)) <= target)) return 0;
     return 1;
 }
 
 void film_add(film *dst, const film *src) {
     size_t pixels = (size_t)dst->width * (size_t)dst->height;
+    for (size_t p = 0; p < pixels; ++p) {
+        double na = dst->count[p], nb = src->count[p];
+        uint16_t *qa = dst->m2 + p * FILM_RGBA;
+        const uint16_t *qb = src->m2 + p * FILM_RGBA;
+        const float *sa = dst->sum + p * (size_t)dst->nsums, *sb = src->sum + p * (size_t)src->nsums;
+        for (int c = 0; c < FILM_RGBA; ++c)
+            if (nb > 0) qa[c] = na > 0 ? film_bf16(merge_m2(na, sa[c], film_from_bf16(qa[c]), nb, sb[c], film_from_bf16(qb[c]))) : qb[c];
+    }
     for (size_t i = 0; i < pixels * (size_t)dst->nsums; ++i) dst->sum[i] += src->sum[i];
-    for (size_t i = 0; i < pixels * FILM_RGBA; ++i) dst->sumsq[i] += src->sumsq[i];
     for (size_t i = 0; i < pixels; ++i) dst->count[i] += src->count[i];
     /* deep pixels, where one film holds them all and the other zeros (a pixel split) */
     if (dst->deep && dst->deep == src->deep) {

@@ -1,19 +1,24 @@
 /* film: per-pixel accumulation of samples (RGB from the lighting pass, A from the alpha
-   pass, AOV channels), with the sums of squares that give standard errors and each pixel's
-   sample count; and the image writers that read it.
+   pass, AOV channels), with the spread that gives standard errors and each pixel's sample
+   count; and the image writers that read it.
 
-   The sums are 32-bit floats, 36 bytes a pixel for RGBA with its variance and count, 4 more
-   per AOV channel. They stay precise and deterministic because a float sum is never added
-   one sample at a time: the worker that renders a tile's pass sums its samples in double and
-   folds them into the floats once (film_fold), at pass boundaries that depend only on the
-   sample index (render_pass_end), so a pixel's floats take one rounding per pass, in the
-   same order for any thread count, any stop and resume, and any split among processes. */
+   The sums are 32-bit floats, the spread of R, G, B and A (the sum of squared deviations
+   from the pixel's mean, M2) bfloat16: 28 bytes a pixel for RGBA with its variance and
+   count, 4 more per AOV channel (AOVs keep no variance). They stay precise and
+   deterministic because a pixel's numbers are never updated one sample at a time: the
+   worker that renders a tile's pass sums its samples in double and folds them in once
+   (film_fold), at pass boundaries that depend only on the sample index (render_pass_end),
+   so a pixel's sums take one rounding per pass, in the same order for any thread count, any
+   stop and resume, and any split among processes. M2 merges by Chan's rule (the pass's own
+   spread, plus the shift of the mean between the two), so it never subtracts two large
+   sums of squares and its 8 significant bits are 8 bits of the variance itself. */
 #ifndef HZ_FILM_H
 #define HZ_FILM_H
 
 #include <pthread.h>
 #include <stddef.h>
 #include <stdint.h>
+#include <string.h>
 
 #include "haze/haze.h"
 
@@ -39,7 +44,8 @@ typedef struct film {
                                 the EXR holds no A channel */
     char names[FILM_MAX_CHANNELS][32]; /* EXR channel names: "R", "G", "B", "A", "albedo.R", ... */
     float *sum;              /* width·height·nsums: sums of sample values */
-    float *sumsq;            /* width·height·4: sums of squares of R, G, B, A */
+    uint16_t *m2;            /* width·height·4: R, G, B and A's sums of squared deviations
+                                from the pixel's mean, Σ(x − mean)², bfloat16 (film_bf16) */
     uint32_t *count;         /* width·height: samples of each pixel */
     /* deep (render.deep): per pixel up to `deep` bins of depth along the camera ray, each
        [alpha events, R, G, B, nearest, farthest] (FILM_DEEP_FIELDS floats: the count of
@@ -57,7 +63,24 @@ typedef struct film {
 
 /* Bytes a pixel of the film holds for nsums summed channels. */
 static inline size_t film_pixel_bytes(int nsums) {
-    return (size_t)nsums * sizeof(float) + FILM_RGBA * sizeof(float) + sizeof(uint32_t);
+    return (size_t)nsums * sizeof(float) + FILM_RGBA * sizeof(uint16_t) + sizeof(uint32_t);
+}
+
+/* bfloat16 (the top 16 bits of a float, rounded to nearest even) of a non-negative value,
+   and back; what does not fit a float becomes infinity. */
+static inline uint16_t film_bf16(double v) {
+    float x = (float)v;
+    uint32_t b;
+    memcpy(&b, &x, 4);
+    if ((b & 0x7f800000u) == 0x7f800000u) return (uint16_t)((b >> 16) | ((b & 0xffffu) ? 0x40u : 0)); /* inf, NaN */
+    b += 0x7fffu + ((b >> 16) & 1u);
+    return (uint16_t)(b >> 16);
+}
+static inline double film_from_bf16(uint16_t h) {
+    uint32_t b = (uint32_t)h << 16;
+    float x;
+    memcpy(&x, &b, 4);
+    return x;
 }
 
 /* Allocates a zeroed film with the RGBA channels and the AOVs in the aovs bitmask; alpha is
@@ -95,8 +118,17 @@ static inline pthread_mutex_t *film_lock(film *f, int x, int y) {
     return &f->locks[((y / FILM_TILE) * tiles_x + x / FILM_TILE) % FILM_LOCKS];
 }
 /* Adds one pass of pixel p: n samples whose sums (double, in sample order) are sum[nsums]
-   and sq[4]. One rounding per float. The caller holds the pixel's tile lock. */
+   and whose sums of squares are sq[4] (R, G, B, A). One rounding per stored number. The
+   caller holds the pixel's tile lock. */
 void film_fold(film *f, size_t p, const double *sum, const double *sq, uint32_t n);
+/* Variance of the mean of channel c (R, G, B or A) at pixel p: the sample variance over the
+   samples, M2 / ((n − 1)·n); 0 below two samples. */
+double film_var_of_mean(const film *f, size_t p, int c);
+/* Sets channel c's spread at pixel p from a sum of squares (an older checkpoint's): M2 =
+   sq − sum²/n, from the pixel's sum and count, which must be in place. */
+void film_set_sumsq(film *f, size_t p, int c, double sq);
+/* Channel c's sum of squares at pixel p, M2 + sum²/n (to sum films rendered apart). */
+double film_sumsq(const film *f, size_t p, int c);
 
 /* The fewest samples of any pixel, each tile read under its lock (safe while workers render). */
 uint32_t film_fewest(film *f);
@@ -129,8 +161,9 @@ void film_deep_fold(film *f, size_t p, const double *bins, uint32_t n, const dou
    background colour is a last transparent sample at FLT_MAX. Returns the count. */
 int film_deep_samples(const film *f, size_t p, float (*out)[6]);
 
-/* Adds src's sums, sums of squares and counts to dst's (the same size and channels). Under a
-   split where every pixel has all its samples in one film, x + 0 == x keeps it bitwise. */
+/* Adds src's sums, spreads and counts to dst's (the same size and channels), the spreads by
+   Chan's rule. Under a split where every pixel has all its samples in one film, x + 0 == x
+   keeps it bitwise (a pixel with no samples on one side takes the other's M2 as it is). */
 void film_add(film *dst, const film *src);
 
 /* Output options of the EXR (render.exr). Zero is the default: float, ZIP. */
@@ -166,8 +199,9 @@ hz_status film_write_deep_exr(const film *f, const image_meta *m, const char *pa
    chromaticities (Rec.709 primaries, D65 white), as outfile.h writes every output: never a
    partial file at path. Safe while workers render (each tile read under its lock). */
 hz_status film_write_exr(film *f, const image_meta *m, const char *path, hz_error *err);
-/* Opaque sRGB 8-bit RGB preview PNG through stb_image_write, clamped (alpha lives in the
-   EXR); also through a temporary name, and safe while workers render. */
+/* Opaque sRGB 8-bit RGB preview PNG, clamped (alpha lives in the EXR), encoded a row at a
+   time with zlib (a few rows of memory at any size); also through a temporary name, and
+   safe while workers render. */
 hz_status film_write_png(film *f, const char *path, hz_error *err);
 /* Reads back an EXR's channels (for tests and environment maps): allocates *pixels as
    width·height·nchannels floats in the order of names[]; missing channels are an error. */

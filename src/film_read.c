@@ -71,19 +71,11 @@ hz_status hz_film_read(const hz_scene *s, int first, int count, hz_film_quantity
         float *row = (float *)((char *)dst + (size_t)y * stride);
         for (int x = 0; x < f->width; ++x) {
             size_t p = (size_t)y * (size_t)f->width + (size_t)x;
-            uint32_t n = film_samples(f, p);
             float *out = row + (size_t)x * (size_t)count;
             for (int k = 0; k < count; ++k) {
                 int c = first + k;
-                if (what == HZ_FILM_MEAN) {
-                    out[k] = (float)film_mean(f, x, y, c); /* as the EXR writer rounds it */
-                } else {
-                    /* as hz_film_pixel: the sample variance over n, of the mean */
-                    double dn = n > 0 ? n : 1;
-                    double m = f->sum[p * (size_t)f->nsums + (size_t)c] / dn;
-                    double m2 = f->sumsq[p * FILM_RGBA + (size_t)c] / dn;
-                    out[k] = n > 1 ? (float)(fmax(0.0, (m2 - m * m) * dn / (dn - 1)) / dn) : 0.0f;
-                }
+                /* the mean as the EXR writer rounds it; the variance as hz_film_pixel's */
+                out[k] = what == HZ_FILM_MEAN ? (float)film_mean(f, x, y, c) : (float)film_var_of_mean(f, p, c);
             }
         }
     }

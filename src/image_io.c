@@ -1,5 +1,5 @@
-/* image_io: writes the film as a float EXR (OpenEXRCore) and an sRGB PNG preview (stb), and
-   reads EXR channels back. */
+/* image_io: writes the film as a float EXR (OpenEXRCore) and an sRGB PNG preview (zlib, a
+   row at a time), and reads EXR channels back. */
 #include <errno.h>
 #include <limits.h>
 #include <math.h>
@@ -10,7 +10,7 @@
 #include <sys/stat.h>
 
 #include <openexr.h>
-#include <stb_image_write.h>
+#include <zlib.h>
 
 #include "mem.h"
 #include "film.h"
@@ -32,10 +32,23 @@ static const char *exr_problem(exr_result_t rv) {
     return exr_message[0] ? exr_message : exr_get_default_error_message(rv);
 }
 
+/* OpenEXRCore's buffers (a chunk's, compressed and not), on the memory counter */
+static void *exr_alloc(size_t n) { return mem_alloc(n); }
+static void exr_free(void *p) { mem_free(p); }
+
 static exr_context_initializer_t context_init(void) {
     exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
     init.error_handler_fn = capture_error;
     exr_message[0] = '\0';
+    return init;
+}
+
+/* The writers' contexts allocate on the counter (a frame's peak includes them); the readers'
+   still use malloc, as their out-of-memory reports are not all told apart from I/O errors. */
+static exr_context_initializer_t write_context_init(void) {
+    exr_context_initializer_t init = context_init();
+    init.alloc_fn = exr_alloc;
+    init.free_fn = exr_free;
     return init;
 }
 
@@ -118,7 +131,7 @@ hz_status film_write_exr(film *f, const image_meta *m, const char *path, hz_erro
     if (st != HZ_OK) return st;
     char name[2200];
     outfile_name(&out, name, sizeof name);
-    exr_context_initializer_t init = context_init();
+    exr_context_initializer_t init = write_context_init();
     init.user_data = &out;
     init.write_fn = exr_write_cb;
     exr_context_t ctx = NULL;
@@ -262,7 +275,7 @@ hz_status film_write_deep_exr(const film *f, const image_meta *m, const char *pa
     if (st != HZ_OK) return st;
     char name[2200];
     outfile_name(&out, name, sizeof name);
-    exr_context_initializer_t init = context_init();
+    exr_context_initializer_t init = write_context_init();
     init.user_data = &out;
     init.write_fn = exr_write_cb;
     exr_context_t ctx = NULL;
@@ -364,45 +377,153 @@ static unsigned char srgb8(double v) {
 
 /* The PNG is an opaque RGB preview: the colour is premultiplied by coverage (the background
    contributes black), and a preview whose transparency hides the background is confusing, so
-   alpha is not written; the EXR holds A. */
-/* stb hands the encoded PNG over in one piece. */
-static void png_write_cb(void *user, void *data, int size) {
-    outfile_write(user, data, size > 0 ? (size_t)size : 0);
+   alpha is not written; the EXR holds A. It is encoded a row at a time (zlib's deflate,
+   whose state the memory counter pays for), so an 8K preview costs a few rows and zlib's
+   window rather than the whole 8-bit image and its compressed copy. */
+
+/* zlib's allocations, on the memory counter */
+static voidpf z_alloc(voidpf opaque, uInt items, uInt size) {
+    (void)opaque;
+    return size && items > SIZE_MAX / size ? Z_NULL : mem_alloc((size_t)items * size);
+}
+static void z_free(voidpf opaque, voidpf p) {
+    (void)opaque;
+    mem_free(p);
+}
+
+static void put_be32(unsigned char *b, uint32_t v) {
+    b[0] = (unsigned char)(v >> 24);
+    b[1] = (unsigned char)(v >> 16);
+    b[2] = (unsigned char)(v >> 8);
+    b[3] = (unsigned char)v;
+}
+
+/* One chunk: length, type, data, the CRC of type and data. */
+static int png_chunk(outfile *o, const char *type, const unsigned char *data, size_t n) {
+    unsigned char head[8], tail[4];
+    put_be32(head, (uint32_t)n);
+    memcpy(head + 4, type, 4);
+    uLong crc = crc32(crc32(0L, Z_NULL, 0), head + 4, 4);
+    if (n) crc = crc32(crc, data, (uInt)n);
+    put_be32(tail, (uint32_t)crc);
+    return outfile_write(o, head, 8) && (n == 0 || outfile_write(o, data, n)) && outfile_write(o, tail, 4);
+}
+
+/* Paeth's predictor (the PNG specification, filter type 4). */
+static int paeth(int a, int b, int c) {
+    int p = a + b - c, pa = abs(p - a), pb = abs(p - b), pc = abs(p - c);
+    return pa <= pb && pa <= pc ? a : pb <= pc ? b : c;
+}
+
+/* Filters row cur (prev: the row above, zeros for the first) into out[5][1 + n], one row per
+   filter type, and returns the type whose bytes, read as signed, sum smallest in magnitude
+   (the specification's suggested heuristic). */
+static int png_filter(const unsigned char *cur, const unsigned char *prev, size_t n, unsigned char *out) {
+    long best = -1;
+    int pick = 0;
+    for (int t = 0; t < 5; ++t) {
+        unsigned char *o = out + (size_t)t * (n + 1);
+        o[0] = (unsigned char)t;
+        long cost = 0;
+        for (size_t i = 0; i < n; ++i) {
+            int a = i >= 3 ? cur[i - 3] : 0, b = prev[i], c = i >= 3 ? prev[i - 3] : 0;
+            int pred = t == 0 ? 0 : t == 1 ? a : t == 2 ? b : t == 3 ? (a + b) / 2 : paeth(a, b, c);
+            unsigned char v = (unsigned char)(cur[i] - pred);
+            o[1 + i] = v;
+            cost += v < 128 ? v : 256 - v;
+        }
+        if (best < 0 || cost < best) best = cost, pick = t;
+    }
+    return pick;
 }
 
 hz_status film_write_png(film *f, const char *path, hz_error *err) {
     size_t row = (size_t)f->width * 3;
-    unsigned char *img = mem_alloc(row * (size_t)f->height);
+    enum { ZOUT = 1 << 16 };
+    if (f->width > (int)((UINT32_MAX - 1) / 3)) {
+        hz_errorf(err, HZ_ERR_INVALID, "%s: cannot write PNG: %d pixels a row is too wide", path, f->width);
+        return HZ_ERR_INVALID;
+    }
+    /* two rows (this one and the one above), the five filtered versions, deflate's output */
+    unsigned char *rows = mem_calloc(2 * row, 1), *filtered = mem_alloc(5 * (row + 1)), *zout = mem_alloc(ZOUT);
     band bd = {f, -1, NULL};
-    if (!img || !band_open(&bd, f)) {
-        mem_free(img);
+    z_stream z;
+    memset(&z, 0, sizeof z);
+    z.zalloc = z_alloc;
+    z.zfree = z_free;
+    int have_z = rows && filtered && zout && band_open(&bd, f) && deflateInit(&z, 6) == Z_OK;
+    if (!have_z) {
+        mem_free(rows);
+        mem_free(filtered);
+        mem_free(zout);
         band_close(&bd);
         hz_errorf(err, HZ_ERR_NOMEM, "%s: out of memory writing the PNG", path);
         return HZ_ERR_NOMEM;
     }
-    for (int y = 0; y < f->height; ++y)
-        for (int c = 0; c < 3; ++c) {
-            const float *v = band_row(&bd, y, c);
-            for (int x = 0; x < f->width; ++x) img[(size_t)y * row + (size_t)x * 3 + c] = srgb8(v[x]);
-        }
-    band_close(&bd);
     outfile out;
     hz_status st = outfile_open(&out, path, "PNG", err);
     if (st != HZ_OK) {
-        mem_free(img);
+        deflateEnd(&z);
+        mem_free(rows);
+        mem_free(filtered);
+        mem_free(zout);
+        band_close(&bd);
         return st;
     }
-    int ok = f->width <= INT_MAX / 3 &&
-             stbi_write_png_to_func(png_write_cb, &out, f->width, f->height, 3, img, (int)row) != 0;
-    mem_free(img);
-    if (!ok) {
-        char name[2200];
-        hz_errorf(err, HZ_ERR_NOMEM, "%s: cannot write PNG: the encoder failed (out of memory?)",
-                  outfile_name(&out, name, sizeof name));
-        outfile_abort(&out);
-        return HZ_ERR_NOMEM;
+    static const unsigned char signature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+    unsigned char ihdr[13];
+    put_be32(ihdr, (uint32_t)f->width);
+    put_be32(ihdr + 4, (uint32_t)f->height);
+    ihdr[8] = 8;  /* bits a sample */
+    ihdr[9] = 2;  /* colour type: RGB */
+    ihdr[10] = 0; /* deflate */
+    ihdr[11] = 0; /* adaptive filtering */
+    ihdr[12] = 0; /* not interlaced */
+    int ok = outfile_write(&out, signature, 8) && png_chunk(&out, "IHDR", ihdr, sizeof ihdr);
+    int zfail = 0;
+    for (int y = 0; ok && !zfail && y <= f->height; ++y) {
+        int last = y == f->height, flush = last ? Z_FINISH : Z_NO_FLUSH;
+        if (!last) {
+            unsigned char *cur = rows + (size_t)(y & 1) * row, *prev = rows + (size_t)((y + 1) & 1) * row;
+            for (int c = 0; c < 3; ++c) {
+                const float *v = band_row(&bd, y, c);
+                for (int x = 0; x < f->width; ++x) cur[(size_t)x * 3 + (size_t)c] = srgb8(v[x]);
+            }
+            int t = png_filter(cur, prev, row, filtered);
+            z.next_in = filtered + (size_t)t * (row + 1);
+            z.avail_in = (uInt)(row + 1);
+        } else {
+            z.next_in = Z_NULL;
+            z.avail_in = 0;
+        }
+        /* deflate until this row is taken in (and, at the end, everything is out); each full
+           buffer is one IDAT chunk */
+        for (;;) {
+            z.next_out = zout;
+            z.avail_out = ZOUT;
+            int rc = deflate(&z, flush);
+            if (rc == Z_STREAM_ERROR) {
+                zfail = 1;
+                break;
+            }
+            size_t have = ZOUT - z.avail_out;
+            if (have && !(ok = png_chunk(&out, "IDAT", zout, have))) break;
+            if (last ? rc == Z_STREAM_END : z.avail_out != 0) break;
+        }
     }
-    return outfile_commit(&out, err);
+    ok = ok && !zfail && png_chunk(&out, "IEND", NULL, 0);
+    deflateEnd(&z);
+    mem_free(rows);
+    mem_free(filtered);
+    mem_free(zout);
+    band_close(&bd);
+    if (zfail) {
+        char name[2200];
+        hz_errorf(err, HZ_ERR_INTERNAL, "%s: cannot write PNG: the compressor failed", outfile_name(&out, name, sizeof name));
+        outfile_abort(&out);
+        return HZ_ERR_INTERNAL;
+    }
+    return outfile_commit(&out, err); /* fails, leaving no file, when a write failed */
 }
 
 /* Decodes one chunk whose top-left pixel is (x0, y0) from the data window's corner into the

@@ -236,10 +236,10 @@ static hz_status check_same_frame(const hz_scene *s, hz_error *err) {
     return hz_mpi_agree(st, err);
 }
 
-/* Sums n values (floats, or 32-bit counts) of every rank onto rank 0, in place there. Each
-   pixel's sums are non-zero on one rank only (all splits but samples), and x + 0 == x exactly
-   (the sums start at +0 and so are never -0), so rank 0 ends with the bits of a
-   single-process render. */
+/* Sums n values (floats, 32-bit counts, or bfloat16 spreads as integers) of every rank onto
+   rank 0, in place there. Each pixel's sums are non-zero on one rank only (all splits but
+   samples), and x + 0 == x exactly (the sums start at +0 and so are never -0), so rank 0
+   ends with the bits of a single-process render. */
 static void reduce_values(void *v, size_t n, MPI_Datatype type, size_t size) {
     unsigned char *b = v;
     for (size_t at = 0; at < n; at += REDUCE_CHUNK) {
@@ -269,9 +269,30 @@ hz_status hz_mpi_render(hz_scene *s, hz_progress_fn progress, void *user, hz_sta
 
     film *f = s->film;
     size_t npix = (size_t)f->width * (size_t)f->height;
+    /* the spreads: under a pixel split one rank has a pixel's and the others 0, so their
+       bfloat16 bits sum as integers to its own; under the samples split each rank's become
+       sums of squares (in float, as the sums), summed, and back on rank 0 */
+    float *sumsq = NULL;
+    if (split == RENDER_SPLIT_SAMPLES) {
+        sumsq = mem_alloc(npix * FILM_RGBA * sizeof *sumsq);
+        if (!sumsq) hz_errorf(err, HZ_ERR_NOMEM, "%s: out of memory summing the ranks' films", s->path);
+        st = hz_mpi_agree(sumsq ? HZ_OK : HZ_ERR_NOMEM, err);
+        if (st != HZ_OK) {
+            mem_free(sumsq);
+            return st;
+        }
+        for (size_t p = 0; p < npix; ++p)
+            for (int c = 0; c < FILM_RGBA; ++c) sumsq[p * FILM_RGBA + (size_t)c] = (float)film_sumsq(f, p, c);
+        reduce_values(sumsq, npix * FILM_RGBA, MPI_FLOAT, sizeof(float));
+    } else {
+        reduce_values(f->m2, npix * FILM_RGBA, MPI_UINT16_T, sizeof(uint16_t));
+    }
     reduce_values(f->sum, npix * (size_t)f->nsums, MPI_FLOAT, sizeof(float));
-    reduce_values(f->sumsq, npix * FILM_RGBA, MPI_FLOAT, sizeof(float));
     reduce_values(f->count, npix, MPI_UINT32_T, sizeof(uint32_t));
+    if (sumsq && mpi.rank == 0)
+        for (size_t p = 0; p < npix; ++p)
+            for (int c = 0; c < FILM_RGBA; ++c) film_set_sumsq(f, p, c, sumsq[p * FILM_RGBA + (size_t)c]);
+    mem_free(sumsq);
     if (f->deep) { /* a pixel's bins are all on the rank that rendered it */
         reduce_values(f->deep_bins, npix * (size_t)f->deep * FILM_DEEP_FIELDS, MPI_FLOAT, sizeof(float));
         reduce_values(f->deep_n, npix, MPI_UINT32_T, sizeof(uint32_t));

@@ -515,6 +515,9 @@ static int write_stats(const char *path, const char *scene_path, const hz_stats 
     json_object_set_new(root, "spp", json_integer(st->spp));
     json_object_set_new(root, "threads", json_integer(st->threads));
     json_object_set_new(root, "seed", json_integer((json_int_t)st->seed));
+    /* the most bytes the memory counter saw in use (this process: the scene, the film and
+       the writers' buffers, which have run by now) */
+    json_object_set_new(root, "memory_peak_bytes", json_count(hz_memory_peak()));
     if (nranks > 0) {
         json_object_set_new(root, "ranks", json_integer(nranks));
         if (rank_seconds) {

@@ -4,7 +4,7 @@
 # bitwise equal to an uninterrupted render (also when resumed to a higher --spp, and after
 # two interruptions, and from another folder), keeping the scene path as given and writing
 # the PNG and statistics the first run asked for; damaged, stale or unknown checkpoints fail
-# cleanly, those of format 1 still resume; --frames redoes a stopped frame; --time-limit
+# cleanly, those of formats 1 to 3 still resume; --frames redoes a stopped frame; --time-limit
 # counts the whole run; --memory-limit fails a scene too big before rendering, with what the
 # whole film needs.
 # Run as: bash resume.sh <haze binary> <source dir> <build dir>
@@ -105,10 +105,12 @@ mkdir elsewhere
 RC=$?
 if [ "$RC" -eq 0 ] && same ref.exr far.exr && [ -z "$(ls elsewhere)" ]; then ok; else bad "resumed from another folder: exit $RC: $(cat "$TMP/stderr")"; fi
 
-# checkpoint_format IN OUT FORMAT: IN rewritten with header format FORMAT and its checksum
-# redone; for "haze-checkpoint-1" and "-2", in their layout: the compressed float payload
-# of format 3 (byte planes, deflated, in blocks) written out as raw u32 counts and doubles,
-# and for format 1 without the keys it lacked
+# checkpoint_format IN OUT FORMAT: IN (format 4) rewritten with header format FORMAT and its
+# checksum redone; for "haze-checkpoint-1", "-2" and "-3", in their layout: the bfloat16
+# spreads M2 of format 4 become sums of squares, M2 + sum²/n, and for format 3 the payload
+# is compressed again as format 4's is (byte planes, deflated, in blocks of 4 MiB), with f32
+# sums of squares; for formats 1 and 2 it is written out as raw u32 counts and doubles; and
+# for format 1 without the keys it lacked
 checkpoint_format() {
     python3 - "$@" <<'PY'
 import json, struct, sys, zlib
@@ -117,7 +119,7 @@ b = open(src, 'rb').read()
 (n,) = struct.unpack('<Q', b[8:16])
 hdr = json.loads(b[16:16 + n])
 body = b[16 + n:-8]
-if fmt in ('haze-checkpoint-1', 'haze-checkpoint-2'):
+if fmt in ('haze-checkpoint-1', 'haze-checkpoint-2', 'haze-checkpoint-3'):
     raw, i = b'', 0
     while i < len(body):
         ulen, plen = struct.unpack('<II', body[i:i + 8])
@@ -126,10 +128,26 @@ if fmt in ('haze-checkpoint-1', 'haze-checkpoint-2'):
         raw += bytes(planes[k * m + j] for j in range(m) for k in range(4))
         i += 8 + plen
     npix = hdr['width'] * hdr['height']
-    counts, floats = raw[:4 * npix], raw[4 * npix:]
-    vals = struct.unpack('<%df' % (len(floats) // 4), floats)
-    body = counts + struct.pack('<%dd' % len(vals), *vals)
-    del hdr['compression']
+    nch = len(hdr['channels'])
+    counts = struct.unpack('<%dI' % npix, raw[:4 * npix])
+    sums = struct.unpack('<%df' % (npix * nch), raw[4 * npix:4 * npix * (1 + nch)])
+    m2 = struct.unpack('<%dH' % (npix * 4), raw[4 * npix * (1 + nch):4 * npix * (1 + nch) + 8 * npix])
+    bf = lambda h: struct.unpack('<f', struct.pack('<I', h << 16))[0]
+    sq = [bf(m2[p * 4 + c]) + (sums[p * nch + c] ** 2 / counts[p] if counts[p] else 0.0)
+          for p in range(npix) for c in range(4)]
+    if fmt == 'haze-checkpoint-3':
+        raw = raw[:4 * npix * (1 + nch)] + struct.pack('<%df' % len(sq), *sq)
+        body, at = b'', 0
+        while at < len(raw):
+            blk = raw[at:at + (1 << 22)]
+            m = len(blk) // 4
+            planes = bytes(blk[j * 4 + k] for k in range(4) for j in range(m))
+            packed = zlib.compress(planes, 1)
+            body += struct.pack('<II', len(blk), len(packed)) + packed
+            at += len(blk)
+    else:
+        body = raw[:4 * npix] + struct.pack('<%dd' % len(sums), *sums) + struct.pack('<%dd' % len(sq), *sq)
+        del hdr['compression']
 hdr['format'] = fmt
 if fmt == 'haze-checkpoint-1':
     for k in ('scene_given', 'png', 'stats'):
@@ -155,6 +173,15 @@ if [ "$RC" -eq 3 ]; then
     if [ "$RC" -eq 0 ] && same ref.exr v2.exr; then ok; else bad "format 2 checkpoint: exit $RC: $ERR"; fi
 else
     bad "--time-limit 0.3 for the format 2 checkpoint: exit $RC (expected 3): $ERR"
+fi
+# and format 3 (compressed f32 sums of squares, before the spread was bfloat16)
+run render "$SCENE" -o v3.exr --time-limit 0.3 -q
+if [ "$RC" -eq 3 ]; then
+    checkpoint_format v3.exr.ckpt v3.ckpt haze-checkpoint-3
+    run render --resume v3.ckpt -q
+    if [ "$RC" -eq 0 ] && same ref.exr v3.exr; then ok; else bad "format 3 checkpoint: exit $RC: $ERR"; fi
+else
+    bad "--time-limit 0.3 for the format 3 checkpoint: exit $RC (expected 3): $ERR"
 fi
 checkpoint_format v1.exr.ckpt v9.ckpt haze-checkpoint-9
 expect_error "unknown checkpoint format" 'v9.ckpt: a checkpoint of format "haze-checkpoint-9", which this haze does not read' \
@@ -186,10 +213,10 @@ expect_error "--memory-limit x" "--memory-limit: expected bytes" render "$SCENE"
 expect_error "--memory-limit -1" "--memory-limit: expected bytes" render "$SCENE" --memory-limit -1
 
 # 6. --memory-limit: a film too big fails while loading, naming what the whole film needs:
-# 4000x3000 pixels of 8 channels (RGBA, albedo, depth) and 4 sums of squares, 4 bytes each,
-# and a 4-byte count
-need=$(python3 -c 'print("%.1f" % (4000 * 3000 * ((8 + 4) * 4 + 4) / 2**20))')
-expect_error "memory limit" "film: 4000x3000 pixels with 8 channels need $need MiB .52 bytes a pixel.*: $need MiB more would pass the memory limit of 64.0 MiB" \
+# 4000x3000 pixels of 8 channels (RGBA, albedo, depth) at 4 bytes each, the spreads of R, G,
+# B and A at 2 bytes, and a 4-byte count
+need=$(python3 -c 'print("%.1f" % (4000 * 3000 * (8 * 4 + 4 * 2 + 4) / 2**20))')
+expect_error "memory limit" "film: 4000x3000 pixels with 8 channels need $need MiB .44 bytes a pixel.*: $need MiB more would pass the memory limit of 64.0 MiB" \
     render "$SCENE" --resolution 4000x3000 --memory-limit 64M -o big.exr
 [ ! -e big.exr ] && ok || bad "a scene over the memory limit wrote big.exr"
 run render "$SCENE" --resolution 32x24 --spp 4 --memory-limit 64M -o small.exr -q

@@ -29,12 +29,12 @@ static const char *scene(const char *name, int spp, const char *extra) {
     return tl_write_scene(name, json);
 }
 
-/* Bitwise equality of two films: sums, sums of squares and counts. */
+/* Bitwise equality of two films: sums, spreads and counts. */
 static int same_film(const hz_scene *a, const hz_scene *b) {
     const film *x = a->film, *y = b->film;
     size_t n = (size_t)W * H;
     return x->nsums == y->nsums && !memcmp(x->sum, y->sum, n * (size_t)x->nsums * sizeof *x->sum) &&
-           !memcmp(x->sumsq, y->sumsq, n * 4 * sizeof *x->sumsq) && !memcmp(x->count, y->count, n * sizeof *x->count);
+           !memcmp(x->m2, y->m2, n * 4 * sizeof *x->m2) && !memcmp(x->count, y->count, n * sizeof *x->count);
 }
 
 static int stop_calls;

@@ -24,8 +24,9 @@ static const char SCENE[] =
     " \"volumes\": [{\"density\": {\"type\": \"noise\", \"bounds\": [[-1, -1, -1], [1, 1, 1]], \"octaves\": 3}},"
     "             {\"density\": {\"type\": \"dense\", \"resolution\": [2, 2, 2], \"bounds\": [[-1, -1, -1], [0, 0, 0]],"
     "              \"values\": [1, 2, 3, 4, 5, 6, 7, 8]}}]}";
-/* the film: 48 x 48 pixels x 36 bytes (float sums and squares of RGBA, a count) = 82944 bytes */
-#define FILM_BYTES 82944
+/* the film: 48 x 48 pixels x 28 bytes (float sums of RGBA, their bfloat16 spreads, a count)
+   = 64512 bytes, over SMALL_LIMIT */
+#define FILM_BYTES 64512
 #define SMALL_LIMIT 60000
 
 static hz_context *context(size_t limit, int threads) {

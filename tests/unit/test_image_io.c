@@ -74,7 +74,7 @@ static void test_film_channels(void) {
     CHECK(f->spp == 0 && f->width == 7 && f->height == 5, "fields");
     int zero = 1;
     for (size_t i = 0; i < (size_t)7 * 5 * 8; ++i) zero &= f->sum[i] == 0.0;
-    for (size_t i = 0; i < (size_t)7 * 5 * 4; ++i) zero &= f->sumsq[i] == 0.0;
+    for (size_t i = 0; i < (size_t)7 * 5 * 4; ++i) zero &= f->m2[i] == 0;
     CHECK(zero, "film is zeroed");
     CHECK(film_mean(f, 3, 2, 0) == 0.0, "mean with spp 0");
     film_free(f);

@@ -120,12 +120,12 @@ static void run_case(const char *name, const char *json) {
     char ckpt[4096];
     snprintf(ckpt, sizeof ckpt, "%s.ckpt", path);
     CHECK(hz_checkpoint_write(part, ckpt, NULL, &err) == HZ_OK, "checkpoint: %s", err.message);
-    /* compressed: the counts, the sums and the sums of squares (4-byte values) take less than
-       their raw size, the JSON header aside */
+    /* compressed: the counts and the sums (4-byte values) and the spreads (2-byte) take less
+       than their raw size, the JSON header aside */
     {
         struct stat sb;
         const film *f = part->film;
-        double raw = (double)f->width * f->height * (1 + f->nsums + 4) * 4;
+        double raw = (double)f->width * f->height * ((1 + f->nsums) * 4 + 4 * 2);
         CHECK(stat(ckpt, &sb) == 0 && (double)sb.st_size < 0.8 * raw + 1024, "checkpoint of %lld bytes, raw %.0f",
               (long long)sb.st_size, raw);
         printf("checkpoint: %lld bytes, its payload raw %.0f\n", (long long)sb.st_size, raw);
