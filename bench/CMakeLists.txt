@@ -9,7 +9,8 @@
 #   grid_load       load time and memory of a grid from .vdb against .nvdb files
 #   sampling        RMSE and sigma per sample of independent against Sobol samples, and the transmittance estimators
 #   octree_costs    the octree cost model's constants (src/octcost.c): evaluation, segment, descent
-#   adaptive        equal-time RMSE of adaptive sampling (render.noise_target) against uniform
+#   adaptive        RMSE of adaptive sampling (render.noise_target) against uniform, at equal
+#                   samples and equal time; bench/run_adaptive.sh runs it on four scenes
 foreach(bench hall_tool transmittance alpha_noise fire velocity_cache vds grid_load octree_costs adaptive sampling)
   add_executable(${bench} ${CMAKE_CURRENT_SOURCE_DIR}/${bench}.c)
   target_link_libraries(${bench} PRIVATE haze)
