@@ -45,6 +45,7 @@ find_path(STB_INCLUDE stb_image_write.h PATH_SUFFIXES stb REQUIRED)
 find_library(STB_LIB NAMES stb REQUIRED)
 find_library(MATH_LIB m)
 pkg_check_modules(ZLIB REQUIRED IMPORTED_TARGET zlib)
+pkg_check_modules(LIBPNG REQUIRED IMPORTED_TARGET libpng) # the PNG preview, a row at a time
 pkg_check_modules(BLOSC REQUIRED IMPORTED_TARGET blosc)
 # Embree 3 ships no pkg-config file on Debian; Assimp does.
 find_path(EMBREE3_INCLUDE embree3/rtcore.h REQUIRED)
@@ -77,7 +78,7 @@ foreach(layer ${HAZE_LAYERS})
   list(APPEND HAZE_PRIVATE_INCLUDES ${CMAKE_SOURCE_DIR}/src/${layer})
 endforeach()
 set(HAZE_DEPS PkgConfig::JANSSON ${OPENEXR_CORE_LIB} ${STB_LIB} Threads::Threads ${MATH_LIB}
-    PkgConfig::ZLIB PkgConfig::BLOSC ${EMBREE3_LIB} PkgConfig::ASSIMP
+    PkgConfig::ZLIB PkgConfig::LIBPNG PkgConfig::BLOSC ${EMBREE3_LIB} PkgConfig::ASSIMP
     ${OPENVDB_LIB} PkgConfig::TBB PkgConfig::IMATH PkgConfig::LOG4CPLUS)
 include(GNUInstallDirs)
 
@@ -175,7 +176,7 @@ if(HAZE_SANITIZE) # a sanitized libhaze needs the sanitizers' runtime in the pro
   string(APPEND HAZE_PC_LIBS_PRIVATE " -fsanitize=address,undefined")
 endif()
 string(APPEND HAZE_PC_LIBS_PRIVATE " -lstdc++ ${CMAKE_THREAD_LIBS_INIT}") # openvdb.cpp's runtime
-set(HAZE_PC_REQUIRES_PRIVATE "jansson zlib blosc assimp tbb Imath log4cplus")
+set(HAZE_PC_REQUIRES_PRIVATE "jansson zlib libpng blosc assimp tbb Imath log4cplus")
 configure_file(${CMAKE_SOURCE_DIR}/cmake/haze.pc.in ${CMAKE_BINARY_DIR}/haze.pc @ONLY)
 install(FILES ${CMAKE_BINARY_DIR}/haze.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
 

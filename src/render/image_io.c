@@ -1,5 +1,5 @@
-/* image_io: writes the film as a float EXR (OpenEXRCore) and an sRGB PNG preview (stb), and
-   reads EXR channels back. */
+/* image_io: writes the film as a float EXR (OpenEXRCore) and an sRGB PNG preview (libpng, a
+   row at a time), and reads EXR channels back. */
 #include <errno.h>
 #include <limits.h>
 #include <math.h>
@@ -10,13 +10,25 @@
 #include <sys/stat.h>
 
 #include <openexr.h>
-#include <stb_image_write.h>
+#include <png.h>
 
 #include "mem.h"
 #include "exrio.h"
 #include "film.h"
 #include "outfile.h"
 #include "scene.h"
+
+/* The writers' contexts allocate on the counter (a frame's peak includes them); the readers'
+   still use malloc, as their out-of-memory reports are not all told apart from I/O errors. */
+static void *exr_alloc(size_t n) { return mem_alloc(n); }
+static void exr_free(void *p) { mem_free(p); }
+
+static exr_context_initializer_t write_context_init(void) {
+    exr_context_initializer_t init = exrio_context_init();
+    init.alloc_fn = exr_alloc;
+    init.free_fn = exr_free;
+    return init;
+}
 
 /* OpenEXRCore writes through this (it seeks back to fill in the chunk offsets), into the
    outfile: the temporary, or memory for a device or FIFO. */
@@ -88,7 +100,7 @@ hz_status film_write_exr(film *f, const image_meta *m, const char *path, hz_erro
     if (st != HZ_OK) return st;
     char name[2200];
     outfile_name(&out, name, sizeof name);
-    exr_context_initializer_t init = exrio_context_init();
+    exr_context_initializer_t init = write_context_init();
     init.user_data = &out;
     init.write_fn = exr_write_cb;
     exr_context_t ctx = NULL;
@@ -232,7 +244,7 @@ hz_status film_write_deep_exr(const film *f, const image_meta *m, const char *pa
     if (st != HZ_OK) return st;
     char name[2200];
     outfile_name(&out, name, sizeof name);
-    exr_context_initializer_t init = exrio_context_init();
+    exr_context_initializer_t init = write_context_init();
     init.user_data = &out;
     init.write_fn = exr_write_cb;
     exr_context_t ctx = NULL;
@@ -334,43 +346,86 @@ static unsigned char srgb8(double v) {
 
 /* The PNG is an opaque RGB preview: the colour is premultiplied by coverage (the background
    contributes black), and a preview whose transparency hides the background is confusing, so
-   alpha is not written; the EXR holds A. */
-/* stb hands the encoded PNG over in one piece. */
-static void png_write_cb(void *user, void *data, int size) {
-    outfile_write(user, data, size > 0 ? (size_t)size : 0);
+   alpha is not written; the EXR holds A. libpng encodes it a row at a time, its buffers on the
+   memory counter, so an 8K preview costs one 8-bit row and libpng's and zlib's state rather
+   than the whole 8-bit image and its compressed copy. */
+
+typedef struct png_job {
+    outfile *out;
+    char message[256]; /* libpng's error, when it raised one */
+} png_job;
+
+static png_voidp png_alloc_cb(png_structp p, png_alloc_size_t n) {
+    (void)p;
+    return mem_alloc(n);
+}
+static void png_free_cb(png_structp p, png_voidp q) {
+    (void)p;
+    mem_free(q);
+}
+static void png_write_cb(png_structp p, png_bytep data, size_t n) {
+    png_job *job = png_get_io_ptr(p);
+    if (!outfile_write(job->out, data, n)) png_error(p, "write failed");
+}
+static void png_flush_cb(png_structp p) { (void)p; }
+static void png_error_cb(png_structp p, png_const_charp msg) {
+    png_job *job = png_get_error_ptr(p);
+    snprintf(job->message, sizeof job->message, "%s", msg);
+    png_longjmp(p, 1);
+}
+static void png_warning_cb(png_structp p, png_const_charp msg) {
+    (void)p;
+    (void)msg;
 }
 
 hz_status film_write_png(film *f, const char *path, hz_error *err) {
     size_t row = (size_t)f->width * 3;
-    unsigned char *img = mem_alloc(row * (size_t)f->height);
+    unsigned char *line = mem_alloc(row);
     band bd = {f, -1, NULL};
-    if (!img || !band_open(&bd, f)) {
-        mem_free(img);
+    if (!line || !band_open(&bd, f)) {
+        mem_free(line);
         band_close(&bd);
         hz_errorf(err, HZ_ERR_NOMEM, "%s: out of memory writing the PNG", path);
         return HZ_ERR_NOMEM;
     }
-    for (int y = 0; y < f->height; ++y)
-        for (int c = 0; c < 3; ++c) {
-            const float *v = band_row(&bd, y, c);
-            for (int x = 0; x < f->width; ++x) img[(size_t)y * row + (size_t)x * 3 + c] = srgb8(v[x]);
-        }
-    band_close(&bd);
     outfile out;
     hz_status st = outfile_open(&out, path, "PNG", err);
     if (st != HZ_OK) {
-        mem_free(img);
+        mem_free(line);
+        band_close(&bd);
         return st;
     }
-    int ok = f->width <= INT_MAX / 3 &&
-             stbi_write_png_to_func(png_write_cb, &out, f->width, f->height, 3, img, (int)row) != 0;
-    mem_free(img);
-    if (!ok) {
-        char name[2200];
-        hz_errorf(err, HZ_ERR_NOMEM, "%s: cannot write PNG: the encoder failed (out of memory?)",
-                  outfile_name(&out, name, sizeof name));
-        outfile_abort(&out);
-        return HZ_ERR_NOMEM;
+    png_job job = {&out, ""};
+    png_structp png = png_create_write_struct_2(PNG_LIBPNG_VER_STRING, &job, png_error_cb, png_warning_cb, NULL,
+                                                png_alloc_cb, png_free_cb);
+    png_infop info = png ? png_create_info_struct(png) : NULL;
+    int ok = png && info;
+    if (ok && setjmp(png_jmpbuf(png))) {
+        ok = 0; /* libpng raised an error (png_error_cb): the message is in job */
+    } else if (ok) {
+        png_set_write_fn(png, &job, png_write_cb, png_flush_cb);
+        png_set_IHDR(png, info, (png_uint_32)f->width, (png_uint_32)f->height, 8, PNG_COLOR_TYPE_RGB,
+                     PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+        png_write_info(png, info);
+        for (int y = 0; y < f->height; ++y) {
+            for (int c = 0; c < 3; ++c) {
+                const float *v = band_row(&bd, y, c);
+                for (int x = 0; x < f->width; ++x) line[(size_t)x * 3 + (size_t)c] = srgb8(v[x]);
+            }
+            png_write_row(png, line);
+        }
+        png_write_end(png, NULL);
     }
-    return outfile_commit(&out, err);
+    if (png) png_destroy_write_struct(&png, info ? &info : NULL);
+    mem_free(line);
+    band_close(&bd);
+    if (!ok && !out.error) {
+        char name[2200];
+        int nomem = !job.message[0] || strstr(job.message, "memory");
+        hz_errorf(err, nomem ? HZ_ERR_NOMEM : HZ_ERR_INTERNAL, "%s: cannot write PNG: %s",
+                  outfile_name(&out, name, sizeof name), job.message[0] ? job.message : "out of memory");
+        outfile_abort(&out);
+        return nomem ? HZ_ERR_NOMEM : HZ_ERR_INTERNAL;
+    }
+    return outfile_commit(&out, err); /* fails, leaving no file, when a write failed */
 }
