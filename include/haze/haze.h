@@ -118,6 +118,7 @@ HZ_API hz_context *hz_scene_context(const hz_scene *s);
 
 /* Options that override the scene's render block (negative / NULL = keep the scene's). */
 typedef struct hz_overrides {
+    size_t size;        /* sizeof(hz_overrides); hz_overrides_init sets it, the loaders check it */
     int spp;            /* samples per pixel, >0 to override */
     int threads;        /* >=0 to override (0 = all cores); -1 keeps the scene's */
     int64_t seed;       /* >=0 to override */

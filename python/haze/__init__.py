@@ -44,7 +44,7 @@ class _Error(ctypes.Structure):
 
 
 class _Overrides(ctypes.Structure):
-    _fields_ = [("spp", ctypes.c_int), ("threads", ctypes.c_int), ("seed", ctypes.c_int64),
+    _fields_ = [("size", ctypes.c_size_t), ("spp", ctypes.c_int), ("threads", ctypes.c_int), ("seed", ctypes.c_int64),
                 ("width", ctypes.c_int), ("height", ctypes.c_int), ("output", ctypes.c_char_p)]
 
 

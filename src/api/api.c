@@ -21,6 +21,7 @@
 
 void hz_overrides_init(hz_overrides *o) {
     memset(o, 0, sizeof *o);
+    o->size = sizeof *o;
     o->spp = -1;
     o->threads = -1;
     o->seed = -1;
@@ -224,8 +225,10 @@ hz_status api_scene_finish(hz_scene *s, const hz_overrides *ov, hz_error *err) {
 /* Loads a scene from src on ctx, keeping what may change after load (scene_edit.c). */
 static hz_status load_source(hz_context *ctx, const scene_source *src_in, const hz_overrides *ov, hz_scene **out,
                              hz_error *err) {
-    /* hz_overrides has no size and stays as it was: the frame comes in src_in */
     *out = NULL;
+    if (ov && ov->size != sizeof *ov)
+        return ctx_failf(ctx, err, HZ_ERR_INVALID, "hz_overrides.size is %zu, expected %zu (hz_overrides_init sets it)",
+                         ov->size, sizeof *ov);
     hz_scene *s;
     hz_status st = api_scene_new(ctx, &s, err);
     if (st != HZ_OK) return st;

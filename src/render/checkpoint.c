@@ -354,6 +354,7 @@ hz_status hz_checkpoint_open(const char *path, hz_checkpoint **out, const char *
         return bad_ckpt(ck, path, err, "damaged header");
     *scene_path = ck->scene;
     ck->frame = frame ? (int)json_integer_value(frame) : -1;
+    ov->size = sizeof *ov;
     ov->output = ck->output;
     ov->spp = ck->spp;
     ov->seed = ck->seed;

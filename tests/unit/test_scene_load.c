@@ -350,21 +350,35 @@ static void test_overrides(void) {
     hz_status st = load("overrides", HEAD "\"render\": {\"spp\": 16, \"seed\": 3}}", &s);
     CHECK(st == HZ_OK, "overrides: %s", err.message);
     if (st != HZ_OK) return;
-    hz_overrides ov = {-1, -1, -1, -1, -1, NULL};
+    hz_overrides ov = {sizeof(hz_overrides), -1, -1, -1, -1, -1, NULL};
     CHECK(scene_apply_overrides(&s, &ov, &err) == HZ_OK, "no overrides: %s", err.message);
     CHECK(s.render.spp == 16 && s.render.seed == 3 && s.render.width == 640, "defaults kept");
-    hz_overrides ov2 = {8, 2, 11, 100, 50, "elsewhere.exr"};
+    hz_overrides ov2 = {sizeof(hz_overrides), 8, 2, 11, 100, 50, "elsewhere.exr"};
     CHECK(scene_apply_overrides(&s, &ov2, &err) == HZ_OK, "overrides: %s", err.message);
     CHECK(s.render.spp == 8 && s.render.threads == 2 && s.render.seed == 11, "spp/threads/seed");
     CHECK(s.render.width == 100 && s.render.height == 50, "size");
     CHECK(!strcmp(s.render.output, "elsewhere.exr"), "output %s", s.render.output);
-    hz_overrides ov3 = {-1, 5000, -1, -1, -1, NULL};
+    hz_overrides ov3 = {sizeof(hz_overrides), -1, 5000, -1, -1, -1, NULL};
     CHECK(scene_apply_overrides(&s, &ov3, &err) == HZ_ERR_INVALID && strstr(err.message, "--threads"), "threads: %s",
           err.message);
     CHECK(s.render.threads == 2, "failed override changed the scene");
     scene_free_contents(&s);
     scene_free_contents(&s);
     CHECK(is_zeroed(&s), "freed scene not zeroed");
+    /* the loaders check the size: a struct of another build (or never initialised) fails */
+    const char *path = tl_write_scene("overrides_size", HEAD "\"render\": {\"spp\": 4, \"width\": 8, \"height\": 8}}");
+    hz_overrides bad;
+    hz_overrides_init(&bad);
+    CHECK(bad.size == sizeof bad, "hz_overrides_init sets size");
+    bad.size = sizeof bad - 8;
+    hz_scene *ps = NULL;
+    st = hz_scene_load(path, &bad, &ps, &err);
+    CHECK(st == HZ_ERR_INVALID && !ps && strstr(err.message, "hz_overrides.size"), "wrong size: %d %s", st,
+          err.message);
+    bad.size = sizeof bad;
+    st = hz_scene_load(path, &bad, &ps, &err);
+    CHECK(st == HZ_OK && ps, "right size: %s", err.message);
+    hz_scene_free(ps);
 }
 
 int main(void) {
