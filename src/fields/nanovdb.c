@@ -242,6 +242,37 @@ static inline vec3 voxel_vec(const nvdb_grid *g, pnanovdb_readaccessor_t *acc, i
     return v3(clean(scalar_at(g, a, level, &ijk)), 0, 0);
 }
 
+/* The 8 voxels (i..i+1, j..j+1, k..k+1) when they lie in one 8^3 leaf block (i, j, k & 7
+   below 7), exactly as voxel() reads each: one lookup through the tree, then the leaf's
+   mask bits and values by offset; where the block is a tile of a coarser level (or
+   background), every corner reads that same tile. The sampler's common case: it spent
+   most of a NanoVDB evaluation in 8 accessor lookups (docs/performance.md, issue 14). */
+static inline void stencil_in_leaf(const nvdb_grid *g, pnanovdb_readaccessor_t *acc, int i, int j, int k,
+                                   float v[8]) {
+    pnanovdb_coord_t ijk = {i, j, k};
+    pnanovdb_address_t a;
+    uint32_t level;
+    int on = lookup(g, acc, &ijk, &a, &level);
+    if (level != 0) {
+        float x = !on ? 0.0f : (g->vec ? clean(vec_len(vec_at(g, a))) : clean(scalar_at(g, a, level, &ijk)));
+        for (int n = 0; n < 8; ++n) v[n] = x;
+        return;
+    }
+    const pnanovdb_leaf_handle_t leaf = acc->leaf;
+    const uint32_t n0 = pnanovdb_leaf_coord_to_offset(&ijk);
+    for (int n = 0; n < 8; ++n) {
+        const int dx = n & 1, dy = n >> 1 & 1, dz = n >> 2;
+        const uint32_t off = n0 + (uint32_t)(dx << 6) + (uint32_t)(dy << 3) + (uint32_t)dz; /* x·64 + y·8 + z */
+        if (!pnanovdb_leaf_get_value_mask(g->buf, leaf, off)) {
+            v[n] = 0.0f;
+            continue;
+        }
+        pnanovdb_coord_t c = {i + dx, j + dy, k + dz};
+        pnanovdb_address_t va = pnanovdb_leaf_get_table_address(g->type, g->buf, leaf, off);
+        v[n] = g->vec ? clean(vec_len(vec_at(g, va))) : clean(scalar_at(g, va, 0, &c));
+    }
+}
+
 /* ---------------------------------------------------------------- node statistics */
 
 static double stat_at(const nvdb_grid *g, uint64_t off) {
@@ -903,14 +934,19 @@ float nvdb_grid_sample(const nvdb_grid *g, vec3 p) {
     pnanovdb_readaccessor_t acc;
     pnanovdb_readaccessor_init(&acc, g->root);
     float v[8];
-    for (int n = 0; n < 8; ++n) v[n] = voxel(g, &acc, i + (n & 1), j + (n >> 1 & 1), k + (n >> 2));
+    if ((i & 7) != 7 && (j & 7) != 7 && (k & 7) != 7) {
+        stencil_in_leaf(g, &acc, i, j, k, v);
+    } else {
+        for (int n = 0; n < 8; ++n) v[n] = voxel(g, &acc, i + (n & 1), j + (n >> 1 & 1), k + (n >> 2));
+    }
     float r = trilinear(v, a, b, c);
     /* a convex combination: clamp the float rounding back inside the corners' range, which
-       is what range() bounds */
+       is what range() bounds (the values are clean: finite, >= 0, so plain compares are
+       fminf's and fmaxf's, without their calls) */
     float mn = v[0], mx = v[0];
     for (int n = 1; n < 8; ++n) {
-        mn = fminf(mn, v[n]);
-        mx = fmaxf(mx, v[n]);
+        mn = v[n] < mn ? v[n] : mn;
+        mx = v[n] > mx ? v[n] : mx;
     }
     return r < mn ? mn : (r > mx ? mx : r);
 }
