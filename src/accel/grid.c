@@ -39,15 +39,6 @@ static box3 cell_box(const grid_accel *g, int i, int j, int k) {
     return b;
 }
 
-static float round_up(double x) {
-    float f = (float)x;
-    return (double)f < x ? nextafterf(f, INFINITY) : f;
-}
-static float round_down(double x) {
-    float f = (float)x;
-    return (double)f > x ? nextafterf(f, -INFINITY) : f;
-}
-
 /* ---------------------------------------------------------------- build */
 
 typedef struct build_ctx {
@@ -84,8 +75,8 @@ static void eval_cell(build_ctx *x, size_t c) {
     }
     int any = 0;
     for (int cl = 0; cl < RAY_CLASSES; ++cl) {
-        x->g->range[cl][c].min = round_down(lo[cl]);
-        x->g->range[cl][c].max = round_up(hi[cl]);
+        x->g->range[cl][c].min = seg_round_down(lo[cl]);
+        x->g->range[cl][c].max = seg_round_up(hi[cl]);
         any |= hi[cl] > 0;
     }
     x->count[c] = any ? (uint32_t)kept : 0;

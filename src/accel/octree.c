@@ -39,17 +39,6 @@ box3 oct_cell_box(const oct_tree *t, const uint32_t c[3], int d) {
     return b;
 }
 
-/* Sums are accumulated in double and rounded outward, so that a stored majorant is never
-   below the float sum a tracker could compute at a point (and a minorant never above). */
-static float round_up(double x) {
-    float f = (float)x;
-    return (double)f < x ? nextafterf(f, INFINITY) : f;
-}
-static float round_down(double x) {
-    float f = (float)x;
-    return (double)f > x ? nextafterf(f, -INFINITY) : f;
-}
-
 /* bfloat16 of a bound >= 0: the float's upper 16 bits, rounded up (a majorant) or down (a
    minorant; truncation, the bits being those of a positive number). */
 static inline uint16_t bf16_up(float x) {
@@ -353,8 +342,8 @@ static int eval_node(build_ctx *x, int tid, size_t i) {
     float flo[RAY_CLASSES], fhi[RAY_CLASSES]; /* the bounds rounded outward to float */
     int any = 0;
     for (int c = 0; c < RAY_CLASSES; ++c) {
-        flo[c] = round_down(lo[c]);
-        fhi[c] = round_up(hi[c]);
+        flo[c] = seg_round_down(lo[c]);
+        fhi[c] = seg_round_up(hi[c]);
         any |= hi[c] > 0;
         oct_group *l = line_of(t, c, node);
         l->max[sl] = bf16_up(fhi[c]);
@@ -688,9 +677,7 @@ static uint64_t settle_costs(oct_tree *t, bstate *b, uint8_t *cut, int prune) {
 #ifndef LOOKAHEAD_LEVELS
 #define LOOKAHEAD_LEVELS 4
 #endif
-static void lookahead(const oct_tree *t, bstate *b, const lvl_node *in, lvl_out *out, size_t n,
-                      oct_model *md) {
-    (void)t;
+static void lookahead(bstate *b, const lvl_node *in, lvl_out *out, size_t n, oct_model *md) {
     for (size_t i = 0; i + 8 <= n; i += 8) {
         uint32_t g = in[i].node / 8 - 1;
         double sum = 0;
@@ -875,7 +862,7 @@ hz_status oct_build(oct_tree *t, const accel_input *s, const aggregate *a, const
         x.max_depth = max_depth;
         if (!eval_level(&x, nthreads)) goto nomem;
         md->explored_nodes += n;
-        if (p->automatic && depth > 0) lookahead(t, &b, in, out, n, md);
+        if (p->automatic && depth > 0) lookahead(&b, in, out, n, md);
 
         /* serial passes in node order: pool offsets, group indices and the budget's
            decisions come out the same for any thread count */

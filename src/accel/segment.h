@@ -4,6 +4,7 @@
 #ifndef HZ_SEGMENT_H
 #define HZ_SEGMENT_H
 
+#include <math.h>
 #include <stdint.h>
 
 /* Ray classes, each walking its own node bounds. */
@@ -21,5 +22,17 @@ typedef struct seg {
     uint32_t nvols;
     float time;            /* the ray's time, where the volumes are (vol_extinction) */
 } seg;
+
+/* Node and cell bounds are summed in double and stored rounded outward, so that a stored
+   majorant is never below the float sum a tracker could compute at a point (and a minorant
+   never above): the float at or above x, and the float at or below x. */
+static inline float seg_round_up(double x) {
+    float f = (float)x;
+    return (double)f < x ? nextafterf(f, INFINITY) : f;
+}
+static inline float seg_round_down(double x) {
+    float f = (float)x;
+    return (double)f > x ? nextafterf(f, -INFINITY) : f;
+}
 
 #endif
