@@ -99,6 +99,16 @@ typedef struct estimator {
 
 /* ---------------------------------------------------------------- the tracker */
 
+/* Volume v's extinction at p as e's kind counts it: σ̄, or for the one-channel kinds channel
+   ch's σt,ch (0 where σ̄ is not positive). The kind is a constant in each specialised copy of
+   track(), so the grey kinds compile to vol_extinction alone. */
+TRK_INLINE float member_extinction(const estimator *e, const volume *v, vec3 p, float time, trk_counters *c) {
+    float x = vol_extinction(v, p, time, &c->density_evals);
+    if (e->kind == EST_FREE_FLIGHT_CHANNEL || e->kind == EST_ALPHA_CHANNEL)
+        x = x > 0 ? channel_extinction(v, p, time, x, e->ch) : 0.0f;
+    return x;
+}
+
 /* The walk's counters when it ends (stopped: what track() returns): the octree descents of
    every tracking walk, and free flight's own density evaluations (VDS's segment walk counts
    neither, as before there was one tracker). */
@@ -159,7 +169,8 @@ TRK_INLINE int track(const aggregate *a, float tmax, rng *g, trk_counters *c, es
                 tau = exp_depth(g);
                 /* a tentative collision at t */
                 switch (e->kind) {
-                case EST_FREE_FLIGHT: {
+                case EST_FREE_FLIGHT:
+                case EST_FREE_FLIGHT_CHANNEL: {
                     vec3 p = ray_at(r, t);
                     /* One uniform decides both whether the collision is real (prob σt/σmaj)
                        and which volume owns it (prob σi/σt): walk the cumulative sum against
@@ -169,7 +180,7 @@ TRK_INLINE int track(const aggregate *a, float tmax, rng *g, trk_counters *c, es
                     for (uint32_t i = 0; i < sg.nvols; ++i) {
                         const volume *v = &s->volumes[sg.vols[i]];
                         if (!(v->visibility & bit)) continue;
-                        cum += vol_extinction(v, p, r->time, &c->density_evals);
+                        cum += member_extinction(e, v, p, r->time, c);
                         if (cum > target) {
                             ++c->real_collisions;
                             e->t_hit = t;
@@ -186,13 +197,14 @@ TRK_INLINE int track(const aggregate *a, float tmax, rng *g, trk_counters *c, es
                     ++c->ratio_steps;
                     break;
                 }
-                case EST_ALPHA_RATIO: {
+                case EST_ALPHA_RATIO:
+                case EST_ALPHA_CHANNEL: {
                     vec3 p = ray_at(r, t);
                     float sigma = 0, sigma_m = 0;
                     for (uint32_t i = 0; i < sg.nvols; ++i) {
                         const volume *v = &s->volumes[sg.vols[i]];
                         if (!(v->visibility & bit)) continue;
-                        float x = vol_extinction(v, p, r->time, &c->density_evals);
+                        float x = member_extinction(e, v, p, r->time, c);
                         sigma += x;
                         if (v->matte) sigma_m += x;
                     }
@@ -205,42 +217,6 @@ TRK_INLINE int track(const aggregate *a, float tmax, rng *g, trk_counters *c, es
                     vec3 sigma = extinction3(s, &sg, ray_at(r, t), e->cls, e->light, c);
                     e->T3 = v3_mul(e->T3, v3(1 - sigma.x / sg.maj, 1 - sigma.y / sg.maj, 1 - sigma.z / sg.maj));
                     ++c->ratio_steps;
-                    break;
-                }
-                case EST_ALPHA_CHANNEL: {
-                    vec3 p = ray_at(r, t);
-                    float sigma = 0, sigma_m = 0;
-                    for (uint32_t i = 0; i < sg.nvols; ++i) {
-                        const volume *v = &s->volumes[sg.vols[i]];
-                        if (!(v->visibility & bit)) continue;
-                        float x = vol_extinction(v, p, r->time, &c->density_evals);
-                        if (!(x > 0)) continue;
-                        x = channel_extinction(v, p, r->time, x, e->ch);
-                        sigma += x;
-                        if (v->matte) sigma_m += x;
-                    }
-                    ++c->ratio_steps;
-                    e->am += sigma_m / sg.maj * e->T;
-                    e->T *= 1.0f - sigma / sg.maj;
-                    break;
-                }
-                case EST_FREE_FLIGHT_CHANNEL: {
-                    vec3 p = ray_at(r, t);
-                    float target = rng_f(g) * sg.maj, cum = 0;
-                    for (uint32_t i = 0; i < sg.nvols; ++i) {
-                        const volume *v = &s->volumes[sg.vols[i]];
-                        if (!(v->visibility & bit)) continue;
-                        float x = vol_extinction(v, p, r->time, &c->density_evals);
-                        if (!(x > 0)) continue;
-                        cum += channel_extinction(v, p, r->time, x, e->ch);
-                        if (cum > target) {
-                            ++c->real_collisions;
-                            e->t_hit = t;
-                            e->vol_hit = (int)sg.vols[i];
-                            return finish(e, &w, c, evals0, 1);
-                        }
-                    }
-                    ++c->null_collisions;
                     break;
                 }
                 default: break;
